@@ -1,0 +1,233 @@
+"""Procedural scenes on ``mujoco.MjSpec``: arena, static obstacles, moving drones, the UAV and a goal marker.
+
+``build_scene(config, rng)`` is a pure function of the config and the injected generator: the same
+config and seed give an identical model. Elements have stable names by kind (``wall_3``, ``pillar_0``,
+``floating_1``, ``tunnel_0_roof``, ``mover_2``, ``boundary_0``).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from .errors import LayoutError
+from .grid import VoxelGrid
+from .layout import Primitive, generate_layout
+from .movers import MoverPlan, MoverSet
+from .occupancy import collision_geoms, rasterise
+from .planning import largest_component
+from .scene_config import SceneConfig
+from .uav_body import UAV_BODY, UAV_COLLISION, add_mover, add_uav, configure_physics
+
+KIND_NONE, KIND_STATIC, KIND_DYNAMIC = 0, 1, 2
+CONNECTED_SHARE = 0.95
+"""A layout is kept when its largest connected free region holds this share of the free voxels."""
+LAYOUT_ATTEMPTS = 20
+_OBSTACLE_RGBA = {
+    "wall": [0.55, 0.6, 0.7, 1.0],
+    "pillar": [0.45, 0.5, 0.45, 1.0],
+    "floating": [0.6, 0.45, 0.6, 1.0],
+    "tunnel": [0.5, 0.45, 0.35, 1.0],
+}
+
+
+@dataclass
+class Scene:
+    """A built scene and the handles the later layers need."""
+
+    config: SceneConfig
+    spec: mujoco.MjSpec
+    model: mujoco.MjModel
+    grid: VoxelGrid
+    occupied: np.ndarray
+    """Static occupancy of ``grid`` (ray cast from the compiled model, see ``occupancy``)."""
+    free_region: np.ndarray
+    """The largest connected region of free voxels: starts and goals are drawn from it."""
+    elements: dict[str, str]
+    """Geom name -> element kind ('arena', 'wall', 'pillar', 'floating', 'tunnel', 'mover')."""
+    movers: MoverSet
+    uav_body: int
+    uav_geom: int
+    uav_qpos: np.ndarray
+    """qpos addresses of the UAV's x, y, z slide joints."""
+    uav_dof: np.ndarray
+    static_geoms: np.ndarray
+    mover_geoms: np.ndarray
+    mover_mocap: np.ndarray
+    goal_mocap: int
+    geom_kind: np.ndarray
+    """Per geom: KIND_STATIC, KIND_DYNAMIC or KIND_NONE (visual geoms and the UAV itself)."""
+
+
+def build_scene(config: SceneConfig, rng: np.random.Generator) -> Scene:
+    """Build and compile one random scene of ``config``; raises LayoutError if no connected layout is found."""
+    grid = VoxelGrid.covering(
+        (-config.arena_size[0] / 2, -config.arena_size[1] / 2, 0.0),
+        (config.arena_size[0] / 2, config.arena_size[1] / 2, config.arena_size[2]),
+        config.voxel_size)
+    failure = "its free volume was never connected"
+    for _ in range(LAYOUT_ATTEMPTS):
+        try:
+            layout = generate_layout(config, rng)
+        except LayoutError as error:
+            failure = str(error)
+            continue
+        spec = _make_spec(config, layout)
+        model = spec.compile()
+        data = mujoco.MjData(model)
+        mujoco.mj_kinematics(model, data)
+        uav_body = model.body(UAV_BODY).id
+        static_geoms, _ = collision_geoms(model, exclude_body=uav_body)
+        occupied = rasterise(model, data, static_geoms, grid)
+        free = ~occupied
+        region = largest_component(free)
+        if region.sum() >= CONNECTED_SHARE * free.sum():
+            break
+    else:
+        raise LayoutError(f"no usable layout in {LAYOUT_ATTEMPTS} attempts ({failure}): lower the obstacle "
+                          f"counts or sizes of SceneConfig(kind={config.kind!r})")
+    free_cells = np.argwhere(region)
+    table = _summed_volume(region)
+    plans = [_plan_mover(config, grid, table, free_cells, i, rng) for i in range(config.n_movers)]
+    movers = MoverSet(plans, seed=int(rng.integers(2**31)))
+    mover_mocap = np.array([model.body_mocapid[model.body(f"mover_{i}").id] for i in range(config.n_movers)], dtype=int)
+    for i, plan in enumerate(plans):
+        spec.body(f"mover_{i}").pos = list(plan.start)
+        model.body_pos[model.body(f"mover_{i}").id] = plan.start
+    return _assemble(config, spec, model, grid, occupied, region, layout, movers, mover_mocap, static_geoms)
+
+
+def _assemble(config, spec, model, grid, occupied, region, layout, movers, mover_mocap, static_geoms) -> Scene:
+    uav_body = model.body(UAV_BODY).id
+    elements = {p.name: p.kind for p in layout}
+    elements.update({f"boundary_{i}": "arena" for i in range(4)})
+    elements.update({"floor": "arena", "ceiling": "arena"})
+    mover_geoms = np.array([model.geom(f"mover_{i}").id for i in range(config.n_movers)], dtype=int)
+    elements.update({f"mover_{i}": "mover" for i in range(config.n_movers)})
+    geom_kind = np.zeros(model.ngeom, dtype=np.int8)
+    geom_kind[static_geoms] = KIND_STATIC
+    geom_kind[mover_geoms] = KIND_DYNAMIC
+    joints = [model.joint(f"uav_{a}") for a in "xyz"]
+    return Scene(
+        config=config, spec=spec, model=model, grid=grid, occupied=occupied, free_region=region,
+        elements=elements, movers=movers, uav_body=uav_body, uav_geom=model.geom(UAV_COLLISION).id,
+        uav_qpos=np.array([int(j.qposadr[0]) for j in joints]), uav_dof=np.array([int(j.dofadr[0]) for j in joints]),
+        static_geoms=static_geoms, mover_geoms=mover_geoms, mover_mocap=mover_mocap,
+        goal_mocap=int(model.body_mocapid[model.body("goal").id]), geom_kind=geom_kind)
+
+
+def _make_spec(config: SceneConfig, layout: list[Primitive]) -> mujoco.MjSpec:
+    spec = mujoco.MjSpec()
+    spec.modelname = f"uav_nav_{config.kind}"
+    configure_physics(spec, config.timestep)
+    spec.visual.global_.offwidth = 1280
+    spec.visual.global_.offheight = 960
+    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+    _add_arena(spec, config)
+    for p in layout:
+        _add_primitive(spec, p)
+    add_uav(spec, config.uav, pos=(0.0, 0.0, 0.0))
+    for i in range(config.n_movers):
+        add_mover(spec, i, config.mover_radius, pos=(0.0, 0.0, config.arena_size[2] / 2))
+    goal = spec.worldbody.add_body(name="goal", mocap=True, pos=[0, 0, config.arena_size[2] / 2])
+    goal.add_geom(default=spec.find_default("visual"), name="goal_marker", type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                  size=[0.15, 0, 0], rgba=[0.9, 0.1, 0.1, 0.8])
+    return spec
+
+
+def _add_arena(spec: mujoco.MjSpec, config: SceneConfig) -> None:
+    sx, sy, sz = config.arena_size
+    t = 0.1
+    spec.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+                     rgb1=[0.25, 0.28, 0.32], rgb2=[0.32, 0.35, 0.4], width=256, height=256)
+    spec.add_material(name="floor", textures=["", "grid"], texrepeat=[sx, sy], texuniform=False)
+    world = spec.worldbody
+    box = mujoco.mjtGeom.mjGEOM_BOX
+    world.add_geom(name="floor", type=box, pos=[0, 0, -t / 2], size=[sx / 2 + t, sy / 2 + t, t / 2], material="floor")
+    world.add_geom(name="ceiling", type=box, pos=[0, 0, sz + t / 2], size=[sx / 2 + t, sy / 2 + t, t / 2],
+                   rgba=[0.8, 0.85, 0.9, 0.05])
+    sides = [((sx / 2 + t / 2, 0), (t / 2, sy / 2)), ((-sx / 2 - t / 2, 0), (t / 2, sy / 2)),
+             ((0, sy / 2 + t / 2), (sx / 2, t / 2)), ((0, -sy / 2 - t / 2), (sx / 2, t / 2))]
+    for i, ((x, y), (hx, hy)) in enumerate(sides):
+        world.add_geom(name=f"boundary_{i}", type=box, pos=[x, y, sz / 2], size=[hx, hy, sz / 2],
+                       rgba=[0.8, 0.85, 0.9, 0.12])
+    world.add_light(name="sun", pos=[0, 0, sz + 3], dir=[0.2, 0.3, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+                    diffuse=[0.6, 0.6, 0.6], castshadow=False)
+    world.add_camera(name="overview", pos=[0, -1.15 * sy, 1.1 * max(sx, sy)],
+                     xyaxes=[1, 0, 0, 0, 0.7, 0.7], fovy=55)
+
+
+def _add_primitive(spec: mujoco.MjSpec, p: Primitive) -> None:
+    shape = mujoco.mjtGeom.mjGEOM_BOX if p.shape == "box" else mujoco.mjtGeom.mjGEOM_CYLINDER
+    quat = [np.cos(p.yaw / 2), 0, 0, np.sin(p.yaw / 2)]
+    spec.worldbody.add_geom(name=p.name, type=shape, pos=list(p.pos), size=list(p.size), quat=quat,
+                            rgba=_OBSTACLE_RGBA[p.kind])
+
+
+def _plan_mover(config: SceneConfig, grid: VoxelGrid, table: np.ndarray, cells: np.ndarray, index: int,
+                rng: np.random.Generator) -> MoverPlan:
+    """A motion model and a free box region for mover ``index``; its sphere stays inside free voxels."""
+    motion = config.mover_motions[index % len(config.mover_motions)]
+    speed = float(rng.uniform(*config.mover_speed_range))
+    r = config.mover_radius
+    best = None
+    for _ in range(30):
+        lo_idx, hi_idx = _grow_box(table, cells[rng.integers(len(cells))], rng)
+        lo = grid.lo + lo_idx * grid.voxel + r
+        hi = grid.lo + (hi_idx + 1) * grid.voxel - r
+        extent = np.minimum(hi - lo, [4.0, 4.0, 2.0])
+        if best is None or extent[:2].min() > best[2][:2].min():
+            best = (lo, hi, extent)
+        if motion != "orbit" or min(hi[:2] - lo[:2]) >= 1.0:
+            break
+    if best is None or np.any(best[1] < best[0] - 1e-9):
+        raise LayoutError(f"no free region for mover {index}: lower SceneConfig.mover_radius or obstacle counts")
+    lo, hi, _ = best
+    hi = np.maximum(hi, lo)
+    if motion == "orbit":
+        z = float(rng.uniform(lo[2], hi[2]))
+        lo, hi = np.array([lo[0], lo[1], z]), np.array([hi[0], hi[1], z])
+        radius = min(hi[:2] - lo[:2]) / 2
+        centre = (lo + hi) / 2
+        start = centre + np.array([radius, 0.0, 0.0])
+    else:
+        start = lo + rng.random(3) * (hi - lo)
+    return MoverPlan(motion, tuple(lo.tolist()), tuple(hi.tolist()), speed, tuple(start.tolist()))
+
+
+def _summed_volume(region: np.ndarray) -> np.ndarray:
+    """Zero-padded 3D prefix sums: the free-voxel count of any box in eight lookups."""
+    table = np.zeros(tuple(n + 1 for n in region.shape), dtype=np.int64)
+    table[1:, 1:, 1:] = region.cumsum(0).cumsum(1).cumsum(2)
+    return table
+
+
+def _box_is_free(table: np.ndarray, lo, hi) -> bool:
+    (a, b, c), (d, e, f) = lo, (hi[0] + 1, hi[1] + 1, hi[2] + 1)
+    total = (table[d, e, f] - table[a, e, f] - table[d, b, f] - table[d, e, c]
+             + table[a, b, f] + table[a, e, c] + table[d, b, c] - table[a, b, c])
+    return total == (d - a) * (e - b) * (f - c)
+
+
+def _grow_box(table: np.ndarray, seed, rng: np.random.Generator, max_cells=(8, 8, 5)):
+    """Grow an all-free box of voxels from ``seed``; returns inclusive (lo, hi) indices."""
+    shape = tuple(n - 1 for n in table.shape)
+    lo, hi = [int(v) for v in seed], [int(v) for v in seed]
+    grew = True
+    while grew:
+        grew = False
+        for face in rng.permutation(6).tolist():
+            axis, upward = divmod(face, 2)
+            if hi[axis] - lo[axis] + 1 >= max_cells[axis]:
+                continue
+            new_lo, new_hi = list(lo), list(hi)
+            if upward:
+                new_hi[axis] += 1
+            else:
+                new_lo[axis] -= 1
+            if new_lo[axis] < 0 or new_hi[axis] >= shape[axis]:
+                continue
+            if _box_is_free(table, new_lo, new_hi):
+                lo, hi, grew = new_lo, new_hi, True
+    return np.array(lo), np.array(hi)
