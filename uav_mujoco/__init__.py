@@ -1,0 +1,44 @@
+"""uav_mujoco: MuJoCo quadrotor navigation with a ray-cast local voxel map (PPO, DQN, DDPG ready).
+
+Importing the package registers the Gymnasium ids ``uav_mujoco/Perm1-v0`` ... ``uav_mujoco/Perm6-v0``
+(the paper's Table III permutations) and ``uav_mujoco/Complex-v0`` (Phase 3: floating obstacles and
+tunnels).
+"""
+from __future__ import annotations
+
+import os
+
+# Offscreen rendering works without a display or GPU through EGL (Mesa); MuJoCo reads this variable
+# when it is first imported, so it is set here, before any import of mujoco, unless the user chose one.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import gymnasium as gym  # noqa: E402
+
+from .env_config import PERMUTATIONS, EnvConfig, Permutation, permutation_config  # noqa: E402
+from .errors import ConfigError, LayoutError  # noqa: E402
+from .nav_env import UavNavEnv  # noqa: E402
+from .rewards import REWARD_PRESETS, RewardConfig  # noqa: E402
+from .scene import Scene, build_scene  # noqa: E402
+from .scene_config import SceneConfig, UavConfig  # noqa: E402
+from .sensor import MapConfig, VoxelSensor  # noqa: E402
+
+__version__ = "0.1.0"
+
+ENV_IDS = {name: f"uav_mujoco/{name.capitalize()}-v0" for name in PERMUTATIONS}
+
+
+def _register() -> None:
+    for name, env_id in ENV_IDS.items():
+        if env_id not in gym.registry:
+            gym.register(id=env_id, entry_point="uav_mujoco.nav_env:UavNavEnv",
+                         kwargs={"permutation": name},
+                         max_episode_steps=PERMUTATIONS[name].max_episode_steps)
+
+
+_register()
+
+__all__ = [
+    "ENV_IDS", "PERMUTATIONS", "ConfigError", "EnvConfig", "LayoutError", "MapConfig", "Permutation",
+    "REWARD_PRESETS", "RewardConfig", "Scene", "SceneConfig", "UavConfig", "UavNavEnv", "VoxelSensor",
+    "build_scene", "permutation_config",
+]

@@ -82,7 +82,7 @@ class _Placer:
                 self._lo, self._hi = np.vstack([self._lo, lo[chosen]]), np.vstack([self._hi, hi[chosen]])
                 return
         raise LayoutError(f"could not place element {index + 1} of SceneConfig.{field}="
-                          f"{getattr(self.config, field)} after {TRIES} tries: lower {field} or the obstacle sizes")
+                          f"{self.config.active_count(field)} after {TRIES} tries: lower {field} or the obstacle sizes")
 
     def uniform(self, pair) -> float:
         return float(self.rng.uniform(*pair))

@@ -27,16 +27,6 @@ _UP = np.array([0.0, 0.0, 1.0])
 _EPS = 1e-9
 
 
-def geom_world_aabb(model: mujoco.MjModel, data: mujoco.MjData, geom_id: int) -> tuple[np.ndarray, np.ndarray]:
-    """World-frame axis-aligned bounds of a geom from its local AABB and current pose."""
-    centre_local = model.geom_aabb[geom_id, :3]
-    half_local = model.geom_aabb[geom_id, 3:]
-    rot = data.geom_xmat[geom_id].reshape(3, 3)
-    centre = data.geom_xpos[geom_id] + rot @ centre_local
-    half = np.abs(rot) @ half_local
-    return centre - half, centre + half
-
-
 def _ray_function(model: mujoco.MjModel, data: mujoco.MjData, geom_id: int):
     geom_type = int(model.geom_type[geom_id])
     if geom_type == mujoco.mjtGeom.mjGEOM_MESH:
@@ -47,16 +37,6 @@ def _ray_function(model: mujoco.MjModel, data: mujoco.MjData, geom_id: int):
     mat = data.geom_xmat[geom_id].copy()
     size = model.geom_size[geom_id].copy()
     return lambda pnt, vec: mujoco.mju_rayGeom(pos, mat, size, pnt, vec, geom_type)
-
-
-def _line_coords(lo: float, hi: float, origin: float, spacing: float) -> np.ndarray:
-    first = np.ceil((lo - origin) / spacing - _EPS)
-    last = np.floor((hi - origin) / spacing + _EPS)
-    lattice = origin + spacing * np.arange(first, last + 1)
-    centre = 0.5 * (lo + hi)
-    if len(lattice) and np.abs(lattice - centre).min() < 1e-9:
-        return lattice
-    return np.append(lattice, centre)
 
 
 def geom_voxels(model: mujoco.MjModel, data: mujoco.MjData, geom_id: int, grid: VoxelGrid,
@@ -75,37 +55,68 @@ def voxelise(model: mujoco.MjModel, data: mujoco.MjData, geom_ids, grid: VoxelGr
     Boxes, spheres and cylinders are intersected in numpy, all their lines at once; ``mujoco_rays=True``
     sends every geom through MuJoCo's ray functions instead.
     """
+    ids = np.asarray(geom_ids, dtype=int).reshape(-1)
+    if not len(ids):
+        return _NO_CELLS
     b_lo, b_hi = (grid.lo, grid.hi) if bounds is None else bounds
+    lo, hi = world_aabbs(model, data, ids)
+    lo_c, hi_c = np.maximum(lo, b_lo), np.minimum(hi, b_hi)
+    keep = np.all(lo_c < hi_c, axis=1)
     spacing = grid.voxel / lines_per_voxel
-    batched: dict[int, list] = {}
+    types = model.geom_type[ids]
     columns = []
-    for geom_id in geom_ids:
-        geom_id = int(geom_id)
-        lo, hi = geom_world_aabb(model, data, geom_id)
-        lo_c, hi_c = np.maximum(lo, b_lo), np.minimum(hi, b_hi)
-        if np.any(lo_c >= hi_c):
-            continue
-        xs = _line_coords(lo_c[0], hi_c[0], grid.origin[0], spacing)
-        ys = _line_coords(lo_c[1], hi_c[1], grid.origin[1], spacing)
-        gx = np.repeat(xs, len(ys))
-        gy = np.tile(ys, len(xs))
-        geom_type = int(model.geom_type[geom_id])
+    for geom_type in np.unique(types[keep]).tolist():
+        chosen = np.flatnonzero(keep & (types == geom_type))
+        gx, gy, owner = _lattice_lines(lo_c[chosen], hi_c[chosen], 0.5 * (lo[chosen] + hi[chosen]),
+                                       grid.origin, spacing)
         if geom_type in _VECTORISED and not mujoco_rays:
-            batched.setdefault(geom_type, []).append((geom_id, gx, gy))
-        else:
-            ray = _ray_function(model, data, geom_id)
-            columns.append((gx, gy) + _spans_by_mujoco(ray, gx, gy, lo[2] - 0.05, hi[2] + 0.05))
-    for geom_type, items in batched.items():
-        ids = np.concatenate([np.full(len(gx), g) for g, gx, _ in items])
-        gx = np.concatenate([gx for _, gx, _ in items])
-        gy = np.concatenate([gy for _, _, gy in items])
-        z_lo, z_hi = _VECTORISED[geom_type](gx, gy, data.geom_xpos[ids], data.geom_xmat[ids].reshape(-1, 3, 3),
-                                           model.geom_size[ids])
-        columns.append((gx, gy, z_lo, z_hi))
+            g = ids[chosen][owner]
+            z_lo, z_hi = _VECTORISED[geom_type](gx, gy, data.geom_xpos[g], data.geom_xmat[g].reshape(-1, 3, 3),
+                                               model.geom_size[g])
+            columns.append((gx, gy, z_lo, z_hi))
+            continue
+        for n, c in enumerate(chosen.tolist()):
+            mine = owner == n
+            ray = _ray_function(model, data, int(ids[c]))
+            columns.append((gx[mine], gy[mine]) +
+                           _spans_by_mujoco(ray, gx[mine], gy[mine], lo[c, 2] - 0.05, hi[c, 2] + 0.05))
     if not columns:
         return _NO_CELLS
     gx, gy, z_lo, z_hi = (np.concatenate([c[n] for c in columns]) for n in range(4))
     return _column_cells(grid, gx, gy, np.maximum(z_lo, b_lo[2]), np.minimum(z_hi, b_hi[2]))
+
+
+def world_aabbs(model: mujoco.MjModel, data: mujoco.MjData, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World-frame axis-aligned bounds (lo, hi), each (n, 3), of geoms at their current poses."""
+    rot = data.geom_xmat[ids].reshape(-1, 3, 3)
+    centre = data.geom_xpos[ids] + np.einsum("nij,nj->ni", rot, model.geom_aabb[ids, :3])
+    half = np.einsum("nij,nj->ni", np.abs(rot), model.geom_aabb[ids, 3:])
+    return centre - half, centre + half
+
+
+def _axis_lines(lo: np.ndarray, hi: np.ndarray, centre: np.ndarray, origin: float, spacing: float):
+    """Per geom: lattice coordinates within [lo, hi] plus the geom's centre if it lies there;
+    (n, K+1) values and validity."""
+    first = np.ceil((lo - origin) / spacing - _EPS)
+    count = (np.floor((hi - origin) / spacing + _EPS) - first + 1).astype(int).clip(min=0)
+    k = np.arange(max(int(count.max()), 0) + 1)
+    coords = origin + spacing * (first[:, None] + k)
+    valid = k < count[:, None]
+    coords[:, -1] = centre
+    valid[:, -1] = (centre >= lo) & (centre <= hi)
+    return coords, valid
+
+
+def _lattice_lines(lo: np.ndarray, hi: np.ndarray, centre: np.ndarray, origin, spacing: float):
+    """Vertical sample lines (x, y, owner) over each geom's clipped bounds: the lattice plus its centre."""
+    xs, vx = _axis_lines(lo[:, 0], hi[:, 0], centre[:, 0], origin[0], spacing)
+    ys, vy = _axis_lines(lo[:, 1], hi[:, 1], centre[:, 1], origin[1], spacing)
+    n, kx, ky = len(lo), xs.shape[1], ys.shape[1]
+    valid = (vx[:, :, None] & vy[:, None, :]).ravel()
+    gx = np.broadcast_to(xs[:, :, None], (n, kx, ky)).ravel()[valid]
+    gy = np.broadcast_to(ys[:, None, :], (n, kx, ky)).ravel()[valid]
+    owner = np.repeat(np.arange(n), kx * ky)[valid]
+    return gx, gy, owner
 
 
 def _column_cells(grid: VoxelGrid, gx, gy, z_lo, z_hi) -> np.ndarray:
@@ -227,6 +238,39 @@ def _expand_spans(s: np.ndarray) -> np.ndarray:
     cells[:, :2] = s[rows, :2]
     cells[:, 2] = k
     return cells
+
+
+_BLOCK = np.stack(np.meshgrid(*(np.arange(-1, 2),) * 3, indexing="ij"), axis=-1).reshape(-1, 3)
+
+
+def sphere_voxels(centres: np.ndarray, radius: float, grid: VoxelGrid, lines_per_voxel: int = 2) -> np.ndarray:
+    """The voxels of spheres of one ``radius`` <= one voxel, by the same line rule as :func:`voxelise`.
+
+    Tests each voxel of the 3x3x3 block around every centre against the sample lines of its footprint
+    (edges included, with the sphere's centre coordinates added on each axis), all spheres at once.
+    """
+    c = np.asarray(centres, dtype=float).reshape(-1, 3)
+    if not len(c):
+        return _NO_CELLS
+    v, o = grid.voxel, grid.lo
+    cells = np.floor((c - o) / v).astype(int)[:, None, :] + _BLOCK  # (n, 27, 3)
+    corner = o + cells * v
+    t = np.arange(lines_per_voxel + 1) * (v / lines_per_voxel)
+    offsets = []
+    for a in range(2):  # lattice lines of the footprint, then the sphere's centre line if inside it
+        lattice = (corner[..., a, None] + t) - c[:, None, a, None]  # (n, 27, s+1)
+        inside = (c[:, None, a] >= corner[..., a]) & (c[:, None, a] <= corner[..., a] + v)
+        offsets.append(np.concatenate([lattice, np.where(inside, 0.0, np.inf)[..., None]], axis=2))
+    dx, dy = offsets
+    rho2 = (dx[..., :, None] ** 2 + dy[..., None, :] ** 2).reshape(len(c), 27, -1)
+    r2 = radius * radius - rho2
+    half = np.sqrt(np.maximum(r2, 0.0))
+    z_lo, z_hi = c[:, None, 2, None] - half, c[:, None, 2, None] + half
+    k0 = np.floor((z_lo - o[2]) / v + _EPS)
+    k1 = np.ceil((z_hi - o[2]) / v - _EPS)
+    k = cells[..., 2, None]
+    hit = ((r2 > 0) & (k0 <= k) & (k < k1)).any(axis=2)
+    return cells[hit]
 
 
 def rasterise(model: mujoco.MjModel, data: mujoco.MjData, geom_ids, grid: VoxelGrid,

@@ -90,12 +90,10 @@ class SceneConfig:
         sx, sy, sz = self.arena_size
         if min(sx, sy, sz) < 3 * self.voxel_size:
             fail(owner, "arena_size", self.arena_size, f"each side must be >= 3 voxels ({3 * self.voxel_size:g} m)")
-        check_choice(owner, "kind", self.kind, SCENE_KINDS)
         for name in COUNT_FIELDS:
-            if getattr(self, name) is None:
-                object.__setattr__(self, name, KIND_DEFAULTS[self.kind].get(name, 0))
-        for name in COUNT_FIELDS + ("n_movers",):
-            check_int_range(owner, name, getattr(self, name), 0)
+            if getattr(self, name) is not None:
+                check_int_range(owner, name, getattr(self, name), 0)
+        check_int_range(owner, "n_movers", self.n_movers, 0)
         for name in ("wall_length_range", "wall_height_range", "pillar_radius_range",
                      "floating_size_range", "tunnel_length_range", "mover_speed_range"):
             check_range_pair(owner, name, getattr(self, name))
@@ -120,15 +118,20 @@ class SceneConfig:
             fail(owner, "mover_radius", self.mover_radius, f"must be <= {min(sx, sy, sz) / 4:g} m for this arena")
         share = self.footprint_share()
         if share > MAX_FOOTPRINT_SHARE:
-            fail(owner, self._largest_footprint_field(), getattr(self, self._largest_footprint_field()),
+            fail(owner, self._largest_footprint_field(), self.active_count(self._largest_footprint_field()),
                  f"obstacles would cover {share:.0%} of the floor at their largest size; at most "
                  f"{MAX_FOOTPRINT_SHARE:.0%} fits with free routes: lower the counts or the sizes")
         if self.n_movers > self.max_movers():
             fail(owner, "n_movers", self.n_movers, f"at most {self.max_movers()} movers fit in this arena")
 
     def active_count(self, name: str) -> int:
-        """The count of an element kind that this scene kind builds (0 for kinds it does not build)."""
-        return getattr(self, name) if name in KIND_DEFAULTS[self.kind] else 0
+        """The count of an element kind that this scene kind builds (0 for kinds it does not build).
+
+        A count left at None takes the kind's default, so ``replace(config, kind=...)`` keeps working."""
+        if name not in KIND_DEFAULTS[self.kind]:
+            return 0
+        value = getattr(self, name)
+        return KIND_DEFAULTS[self.kind][name] if value is None else value
 
     def _footprints(self) -> dict[str, float]:
         tw, _ = self.tunnel_inner

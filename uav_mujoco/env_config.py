@@ -1,0 +1,117 @@
+"""Frozen configuration of the navigation environment and the paper's Table III permutations."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+from .actions import ACTION_MODES
+from .errors import check_choice, check_int_range, check_non_negative, check_positive, fail
+from .rewards import RewardConfig
+from .scene_config import SceneConfig
+from .sensor import MapConfig
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """One navigation task: a scene, the sensor, the episode rules and the reward scales."""
+
+    scene: SceneConfig = field(default_factory=SceneConfig)
+    map: MapConfig = field(default_factory=MapConfig)
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    action_mode: str = "discrete"
+    """'discrete' (Discrete(27), DQN and PPO) or 'continuous' (Box(-1, 1, (3,)), DDPG)."""
+    target_distance: float = 4.0
+    """Straight-line start-goal distance in m (Table III: 4 or 7)."""
+    distance_tolerance: float = 0.25
+    """Allowed deviation of the start-goal distance in m."""
+    goal_epsilon: float = 0.3
+    """Success when the UAV's centre is closer than this to the goal, in m."""
+    spawn_clearance: float = 0.5
+    """Least distance in m from the start and goal points to any occupied voxel."""
+    mover_clearance: float = 1.5
+    """Least distance in m between the start point and any mover's initial position."""
+    control_period: float = 0.2
+    """Seconds per env step; must be a whole number of physics timesteps."""
+    max_episode_steps: int = 100
+    """Time limit applied by TimeLimit on registered ids (truncation)."""
+    render_width: int = 640
+    render_height: int = 480
+    render_camera: str = "uav_chase"
+    """Camera for render(): 'uav_chase', 'uav_fpv' or 'overview'."""
+
+    def __post_init__(self) -> None:
+        owner = "EnvConfig"
+        for name, kind in (("scene", SceneConfig), ("map", MapConfig), ("reward", RewardConfig)):
+            if not isinstance(getattr(self, name), kind):
+                fail(owner, name, getattr(self, name), f"must be a {kind.__name__}")
+        check_choice(owner, "action_mode", self.action_mode, ACTION_MODES)
+        for name in ("target_distance", "goal_epsilon", "control_period"):
+            check_positive(owner, name, getattr(self, name))
+        for name in ("distance_tolerance", "spawn_clearance", "mover_clearance"):
+            check_non_negative(owner, name, getattr(self, name))
+        substeps = self.control_period / self.scene.timestep
+        if abs(substeps - round(substeps)) > 1e-6 or round(substeps) < 1:
+            fail(owner, "control_period", self.control_period,
+                 f"must be a whole multiple of SceneConfig.timestep={self.scene.timestep:g} s")
+        sx, sy, sz = self.scene.arena_size
+        reach = (sx ** 2 + sy ** 2 + sz ** 2) ** 0.5 - 2 * (self.spawn_clearance + self.scene.voxel_size)
+        if self.target_distance > reach:
+            fail(owner, "target_distance", self.target_distance,
+                 f"must be <= {reach:.2f} m to fit in a {sx:g} x {sy:g} x {sz:g} m arena with the spawn clearance")
+        if self.goal_epsilon >= self.target_distance:
+            fail(owner, "goal_epsilon", self.goal_epsilon, "must be smaller than target_distance")
+        check_int_range(owner, "max_episode_steps", self.max_episode_steps, 1)
+        check_int_range(owner, "render_width", self.render_width, 16, 4096)
+        check_int_range(owner, "render_height", self.render_height, 16, 4096)
+        check_choice(owner, "render_camera", self.render_camera, ("uav_chase", "uav_fpv", "overview"))
+
+    @property
+    def substeps(self) -> int:
+        return int(round(self.control_period / self.scene.timestep))
+
+    def with_(self, **changes) -> "EnvConfig":
+        return replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class Permutation:
+    """One row of the paper's Table III (one agent each)."""
+
+    name: str
+    kind: str
+    target_distance: float
+    n_movers: int
+    max_episode_steps: int
+
+
+PERMUTATIONS = {
+    "perm1": Permutation("perm1", "empty", 4.0, 0, 100),
+    "perm2": Permutation("perm2", "static", 4.0, 0, 100),
+    "perm3": Permutation("perm3", "static", 4.0, 4, 100),
+    "perm4": Permutation("perm4", "static", 4.0, 10, 100),
+    "perm5": Permutation("perm5", "static", 7.0, 4, 150),
+    "perm6": Permutation("perm6", "static", 7.0, 10, 150),
+    # Phase 3 of the curriculum: floating obstacles and tunnels.
+    "complex": Permutation("complex", "complex", 7.0, 4, 150),
+}
+
+
+def permutation_config(name: str, **overrides) -> EnvConfig:
+    """The EnvConfig of a Table III permutation ('perm1'..'perm6' or 'complex'), with field overrides.
+
+    ``reward`` may be a preset name ('dqn', 'ddpg', 'ppo') or a RewardConfig.
+    """
+    check_choice("permutation", "name", name, PERMUTATIONS)
+    perm = PERMUTATIONS[name]
+    scene = overrides.pop("scene", None) or SceneConfig()
+    scene = replace(scene, kind=perm.kind, n_movers=perm.n_movers)
+    reward = overrides.pop("reward", "ppo")
+    if isinstance(reward, str):
+        reward = RewardConfig.preset(reward)
+    unknown = set(overrides) - set(EnvConfig.__dataclass_fields__)
+    if unknown:
+        fail("permutation_config", "overrides", sorted(unknown),
+             f"unknown EnvConfig fields; valid are {sorted(EnvConfig.__dataclass_fields__)}")
+    base = dict(scene=scene, reward=reward, target_distance=perm.target_distance,
+                max_episode_steps=perm.max_episode_steps)
+    base.update(overrides)
+    return EnvConfig(**base)

@@ -1,0 +1,158 @@
+"""The UAV's local voxel map: a (C, n, n, n) uint8 window of the occupancy lattice centred on the UAV.
+
+The window is world-aligned (axes x, y, z of the world, index order [x][y][z]) and its centre voxel
+is the lattice voxel that contains the UAV, as in the paper's grid world where the robot occupies one
+cell. Static occupancy comes from the scene's ray-cast grid; moving drones are ray cast into the window
+at every step (see ``occupancy`` for which voxels count as occupied). Voxels outside the arena count as
+occupied, since the arena is closed.
+
+Channels (``MapConfig.channels``, any order, each at most once):
+- ``occupancy``: 1 where a static obstacle or a mover occupies the voxel (the paper's O_local);
+- ``movers``: movers only, so a policy can tell what moves;
+- ``previous``: the ``occupancy`` channel of the previous step (zeros after reset): motion cue;
+- ``occluded``: 1 where the voxel is hidden from the UAV by an occupied voxel (needs ``visibility``).
+With ``visibility=True`` the ``occupancy`` and ``movers`` channels keep only voxels the UAV can see: a
+voxel is seen when no occupied voxel lies on the straight segment from the centre voxel to it (sampled
+every quarter voxel); occluded voxels read 0 there and 1 in ``occluded``.
+"""
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from .errors import check_int_range, fail
+from .grid import VoxelGrid
+from .occupancy import sphere_voxels, voxelise
+
+MAP_CHANNELS = ("occupancy", "movers", "previous", "occluded")
+
+
+@dataclass(frozen=True)
+class MapConfig:
+    """The local voxel map."""
+
+    size: int = 15
+    """Voxels per side of the cubic window (odd, so that the UAV's voxel is its centre)."""
+    channels: tuple[str, ...] = ("occupancy",)
+    """Channels of the map, see the module docstring."""
+    visibility: bool = False
+    """Keep only what the UAV can see; occluded voxels go to the 'occluded' channel."""
+    lines_per_voxel: int = 2
+    """Sample lines per voxel side used when ray casting movers into the map."""
+
+    def __post_init__(self) -> None:
+        check_int_range("MapConfig", "size", self.size, 3, 63)
+        if self.size % 2 == 0:
+            fail("MapConfig", "size", self.size, "must be odd so that the UAV's voxel is the centre")
+        if not isinstance(self.channels, tuple) or not self.channels:
+            fail("MapConfig", "channels", self.channels, f"must be a non-empty tuple of {MAP_CHANNELS}")
+        for channel in self.channels:
+            if channel not in MAP_CHANNELS:
+                fail("MapConfig", "channels", self.channels, f"each entry must be one of {MAP_CHANNELS}")
+        if len(set(self.channels)) != len(self.channels):
+            fail("MapConfig", "channels", self.channels, "must not repeat a channel")
+        if "occluded" in self.channels and not self.visibility:
+            fail("MapConfig", "channels", self.channels, "'occluded' needs visibility=True")
+        check_int_range("MapConfig", "lines_per_voxel", self.lines_per_voxel, 1, 8)
+
+
+class VoxelSensor:
+    """Builds local maps from a static occupancy grid plus the dynamic geoms ray cast at each call."""
+
+    def __init__(self, model: mujoco.MjModel, grid: VoxelGrid, static_occupied: np.ndarray,
+                 dynamic_geoms, uav_body: int, config: MapConfig = MapConfig()):
+        self.model = model
+        self.grid = grid
+        self.config = config
+        self.uav_body = int(uav_body)
+        self.dynamic_geoms = np.asarray(dynamic_geoms, dtype=int)
+        self._half = config.size // 2
+        self._padded = np.pad(np.asarray(static_occupied, dtype=np.uint8), self._half, constant_values=1)
+        self._rbound = model.geom_rbound[self.dynamic_geoms].copy()
+        sizes = model.geom_size[self.dynamic_geoms, 0]
+        # equal spheres no larger than a voxel (the scene's movers) take the fast path
+        self._sphere_radius = (float(sizes[0]) if len(sizes) and np.all(
+            model.geom_type[self.dynamic_geoms] == mujoco.mjtGeom.mjGEOM_SPHERE) and np.all(sizes == sizes[0])
+            and sizes[0] <= grid.voxel else None)
+        self._previous = np.zeros((config.size,) * 3, dtype=np.uint8)
+        self._paths = _sight_lines(config.size) if config.visibility else None
+        self.shape = (len(config.channels),) + (config.size,) * 3
+
+    def reset(self) -> None:
+        self._previous[:] = 0
+
+    def window_origin_index(self, pos) -> np.ndarray:
+        """Lattice index of the window's first voxel for a UAV at ``pos``."""
+        centre = np.clip(self.grid.index_of(pos), 0, np.asarray(self.grid.shape) - 1)
+        return centre - self._half
+
+    def observe(self, data: mujoco.MjData) -> np.ndarray:
+        """A fresh (C, n, n, n) uint8 map for the UAV's current position."""
+        n = self.config.size
+        first = self.window_origin_index(data.xpos[self.uav_body])
+        i, j, k = first + self._half  # the window's first voxel in the padded grid
+        static = self._padded[i:i + n, j:j + n, k:k + n]
+        movers = self._movers_in_window(data, first)
+        occupancy = static | movers if movers is not None else static.copy()
+        channels = self.config.channels
+        occluded = None
+        if self._paths is not None:
+            flat = np.append(occupancy.ravel(), 0)
+            occluded = flat[self._paths].any(axis=1).reshape(occupancy.shape).astype(np.uint8)
+            visible = 1 - occluded
+        out = np.empty((len(channels), n, n, n), dtype=np.uint8)
+        for c, name in enumerate(channels):
+            if name == "occupancy":
+                out[c] = occupancy if occluded is None else occupancy * visible
+            elif name == "movers":
+                layer = movers if movers is not None else 0
+                out[c] = layer if occluded is None else layer * visible
+            elif name == "previous":
+                out[c] = self._previous
+            else:
+                out[c] = occluded
+        self._previous = occupancy if occluded is None else occupancy * visible
+        return out
+
+    def _movers_in_window(self, data: mujoco.MjData, first: np.ndarray) -> np.ndarray | None:
+        if not len(self.dynamic_geoms):
+            return None
+        lo = self.grid.lo + first * self.grid.voxel
+        hi = lo + self.config.size * self.grid.voxel
+        pos = data.geom_xpos[self.dynamic_geoms]
+        near = np.all((pos + self._rbound[:, None] > lo) & (pos - self._rbound[:, None] < hi), axis=1)
+        layer = np.zeros((self.config.size,) * 3, dtype=np.uint8)
+        if not near.any():
+            return layer
+        if self._sphere_radius is not None:
+            cells = sphere_voxels(pos[near], self._sphere_radius, self.grid, self.config.lines_per_voxel) - first
+        else:
+            cells = voxelise(self.model, data, self.dynamic_geoms[near], self.grid,
+                             self.config.lines_per_voxel, bounds=(lo, hi)) - first
+        inside = np.all((cells >= 0) & (cells < self.config.size), axis=1)
+        cells = cells[inside]
+        layer[cells[:, 0], cells[:, 1], cells[:, 2]] = 1
+        return layer
+
+
+@functools.lru_cache(maxsize=4)
+def _sight_lines(n: int) -> np.ndarray:
+    """(n^3, L) flat indices of the voxels between the centre and each voxel; n^3 pads short rows."""
+    half = n // 2
+    idx = np.stack(np.meshgrid(*(np.arange(n),) * 3, indexing="ij"), axis=-1).reshape(-1, 3)
+    rows = []
+    for target in idx:
+        delta = target - half
+        steps = max(int(np.abs(delta).max()) * 4, 1)
+        t = (np.arange(1, steps) / steps)[:, None]
+        cells = np.unique(np.floor(half + 0.5 + t * delta).astype(int), axis=0)
+        keep = ~(np.all(cells == half, axis=1) | np.all(cells == target, axis=1))
+        rows.append(np.ravel_multi_index(cells[keep].T, (n, n, n)) if keep.any() else np.zeros(0, dtype=int))
+    width = max(len(r) for r in rows)
+    paths = np.full((len(rows), max(width, 1)), n ** 3, dtype=np.int64)
+    for r, row in enumerate(rows):
+        paths[r, :len(row)] = row
+    return paths

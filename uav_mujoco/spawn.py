@@ -1,0 +1,65 @@
+"""Start and goal sampling in a scene's free space, with clearance, distance and reachability checks."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import LayoutError
+from .planning import GridPlanner, erode
+from .scene import Scene
+
+ATTEMPTS = 50
+
+
+@dataclass(frozen=True)
+class Episode:
+    """Where one episode starts and ends, and the A*-optimal route between them."""
+
+    start: np.ndarray
+    goal: np.ndarray
+    path: list[tuple[int, int, int]]
+    """A* voxel path from the start voxel to the goal voxel."""
+    optimal_length: float
+    """Length of ``path`` in metres."""
+
+
+def spawn_candidates(scene: Scene, clearance: float) -> np.ndarray:
+    """Voxels of the connected free region whose centre is at least ``clearance`` from occupied voxels."""
+    v = scene.grid.voxel
+    cells = max(0, math.ceil((clearance - v / 2) / v - 1e-9))
+    return erode(scene.free_region, cells)
+
+
+def sample_episode(scene: Scene, rng: np.random.Generator, distance: float, tolerance: float,
+                   clearance: float, avoid=(), avoid_radius: float = 0.0,
+                   planner: GridPlanner | None = None) -> Episode:
+    """Draw start and goal voxel centres ``distance`` +- ``tolerance`` apart, both with ``clearance``,
+    the start at least ``avoid_radius`` from every point of ``avoid``, and joined by an A* path."""
+    grid = scene.grid
+    candidates = spawn_candidates(scene, clearance)
+    cells = np.argwhere(candidates)
+    if not len(cells):
+        raise LayoutError(f"no free voxel with spawn_clearance={clearance} m in this scene: lower it")
+    centres = grid.centre_of(cells)
+    start_ok = np.ones(len(cells), dtype=bool)
+    for point in np.asarray(avoid, dtype=float).reshape(-1, 3):
+        start_ok &= np.linalg.norm(centres - point, axis=1) >= avoid_radius
+    starts = np.flatnonzero(start_ok)
+    if not len(starts):
+        raise LayoutError(f"no start voxel {avoid_radius} m away from the movers: lower mover_clearance")
+    planner = planner or GridPlanner(scene.occupied)
+    for _ in range(ATTEMPTS):
+        s = int(rng.choice(starts))
+        gap = np.linalg.norm(centres - centres[s], axis=1)
+        goals = np.flatnonzero(np.abs(gap - distance) <= tolerance)
+        if not len(goals):
+            continue
+        g = int(rng.choice(goals))
+        path = planner.plan(cells[s], cells[g])
+        if path is None:
+            continue
+        return Episode(centres[s].copy(), centres[g].copy(), path, planner.path_length(path) * grid.voxel)
+    raise LayoutError(f"no reachable start/goal pair {distance} +- {tolerance} m apart in {ATTEMPTS} draws: "
+                      "lower target_distance or raise distance_tolerance")
