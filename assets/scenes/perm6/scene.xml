@@ -1,0 +1,112 @@
+<mujoco model="uav_nav_static">
+  <compiler angle="radian" meshdir="meshes"/>
+
+  <option timestep="0.02" integrator="implicitfast"/>
+
+  <size nkey="1"/>
+
+  <visual>
+    <global offwidth="1280" offheight="960"/>
+    <headlight ambient="0.35 0.35 0.35"/>
+  </visual>
+
+  <default>
+    <default class="visual">
+      <geom contype="0" conaffinity="0" group="2" density="0"/>
+    </default>
+    <default class="collision">
+      <geom group="3" rgba="0.5 0.5 0.5 0.3"/>
+    </default>
+  </default>
+
+  <asset>
+    <texture type="2d" colorspace="auto" name="grid" builtin="checker" rgb1="0.25 0.28 0.32" rgb2="0.32 0.35 0.4" width="256" height="256"/>
+    <material name="floor" texture="grid" texrepeat="10 10"/>
+    <mesh name="uav_frame" content_type="model/stl" file="uav_frame.stl"/>
+    <mesh name="mover_frame" content_type="model/stl" file="mover_frame.stl"/>
+  </asset>
+
+  <worldbody>
+    <geom name="floor" size="5.1 5.1 0.05" pos="0 0 -0.05" type="box" material="floor"/>
+    <geom name="ceiling" size="5.1 5.1 0.05" pos="0 0 4.05" type="box" rgba="0.8 0.85 0.9 0.05"/>
+    <geom name="boundary_0" size="0.05 5 2" pos="5.05 0 2" type="box" rgba="0.8 0.85 0.9 0.12"/>
+    <geom name="boundary_1" size="0.05 5 2" pos="-5.05 0 2" type="box" rgba="0.8 0.85 0.9 0.12"/>
+    <geom name="boundary_2" size="5 0.05 2" pos="0 5.05 2" type="box" rgba="0.8 0.85 0.9 0.12"/>
+    <geom name="boundary_3" size="5 0.05 2" pos="0 -5.05 2" type="box" rgba="0.8 0.85 0.9 0.12"/>
+    <geom name="wall_0" size="0.1 2.2075 1.75993" pos="-1.02635 -0.805436 1.75993" type="box" rgba="0.55 0.6 0.7 1"/>
+    <geom name="wall_1" size="1.11021 0.1 1.82255" pos="2.89342 -3.16985 1.82255" type="box" rgba="0.55 0.6 0.7 1"/>
+    <geom name="wall_2" size="0.1 1.37669 0.99177" pos="-2.51107 -0.724648 0.99177" type="box" rgba="0.55 0.6 0.7 1"/>
+    <geom name="wall_3" size="0.1 2.49901 1.94408" pos="2.71089 1.46777 1.94408" type="box" rgba="0.55 0.6 0.7 1"/>
+    <geom name="pillar_0" size="0.253727 2" pos="0.72483 3.92179 2" type="cylinder" rgba="0.45 0.5 0.45 1"/>
+    <geom name="pillar_1" size="0.165129 2" pos="1.59839 0.68253 2" type="cylinder" rgba="0.45 0.5 0.45 1"/>
+    <geom name="pillar_2" size="0.178782 2" pos="-2.59356 2.67241 2" type="cylinder" rgba="0.45 0.5 0.45 1"/>
+    <geom name="pillar_3" size="0.179064 2" pos="0.14695 0.624102 2" type="cylinder" rgba="0.45 0.5 0.45 1"/>
+    <geom name="pillar_4" size="0.153247 2" pos="1.01081 -1.66003 2" type="cylinder" rgba="0.45 0.5 0.45 1"/>
+    <geom name="pillar_5" size="0.246471 2" pos="-2.2876 4.05406 2" type="cylinder" rgba="0.45 0.5 0.45 1"/>
+    <camera name="overview" quat="0.92388 0.382683 0 0" pos="0 -11.5 11" fovy="55"/>
+    <light name="sun" castshadow="false" pos="0 0 7" dir="0.188144 0.282216 -0.940721" diffuse="0.6 0.6 0.6" type="directional"/>
+    <body name="uav" gravcomp="1">
+      <joint name="uav_x" type="slide" axis="1 0 0"/>
+      <joint name="uav_y" type="slide" axis="0 1 0"/>
+      <joint name="uav_z" type="slide"/>
+      <geom name="uav_visual" class="visual" quat="1 0 0 0" type="mesh" rgba="0.15 0.35 0.9 1" mesh="uav_frame"/>
+      <geom name="uav_collision" class="collision" size="0.15" mass="1"/>
+      <site name="uav_centre" size="0.02"/>
+      <camera name="uav_fpv" quat="-0.5 -0.5 0.5 0.5" pos="0.1 0 0" fovy="90"/>
+      <camera name="uav_chase" quat="0.601501 0.371748 -0.371748 -0.601501" pos="-2 0 1" mode="track" fovy="60"/>
+    </body>
+    <body name="mover_0" pos="-2.72621 -3.17101 0.360785" mocap="true">
+      <geom name="mover_0_visual" class="visual" quat="1 0 0 0" type="mesh" rgba="0.9 0.45 0.1 1" mesh="mover_frame"/>
+      <geom name="mover_0" class="collision" size="0.25"/>
+    </body>
+    <body name="mover_1" pos="2 2.25 2.55805" mocap="true">
+      <geom name="mover_1_visual" class="visual" quat="1 0 0 0" type="mesh" rgba="0.9 0.45 0.1 1" mesh="mover_frame"/>
+      <geom name="mover_1" class="collision" size="0.25"/>
+    </body>
+    <body name="mover_2" pos="3.85109 3.81248 1.96259" mocap="true">
+      <geom name="mover_2_visual" class="visual" quat="1 0 0 0" type="mesh" rgba="0.9 0.45 0.1 1" mesh="mover_frame"/>
+      <geom name="mover_2" class="collision" size="0.25"/>
+    </body>
+    <body name="mover_3" pos="-2.78112 -3.27188 3.22315" mocap="true">
+      <geom name="mover_3_visual" class="visual" quat="1 0 0 0" type="mesh" rgba="0.9 0.45 0.1 1" mesh="mover_frame"/>
+      <geom name="mover_3" class="collision" size="0.25"/>
+    </body>
+    <body name="mover_4" pos="2 2.25 0.376874" mocap="true">
+      <geom name="mover_4_visual" class="visual" quat="1 0 0 0" type="mesh" rgba="0.9 0.45 0.1 1" mesh="mover_frame"/>
+      <geom name="mover_4" class="collision" size="0.25"/>
+    </body>
+    <body name="mover_5" pos="4.6171 0.38987 2.30373" mocap="true">
+      <geom name="mover_5_visual" class="visual" quat="1 0 0 0" type="mesh" rgba="0.9 0.45 0.1 1" mesh="mover_frame"/>
+      <geom name="mover_5" class="collision" size="0.25"/>
+    </body>
+    <body name="mover_6" pos="3.62137 -0.874357 2.17594" mocap="true">
+      <geom name="mover_6_visual" class="visual" quat="1 0 0 0" type="mesh" rgba="0.9 0.45 0.1 1" mesh="mover_frame"/>
+      <geom name="mover_6" class="collision" size="0.25"/>
+    </body>
+    <body name="mover_7" pos="-3.25 3 2.87087" mocap="true">
+      <geom name="mover_7_visual" class="visual" quat="1 0 0 0" type="mesh" rgba="0.9 0.45 0.1 1" mesh="mover_frame"/>
+      <geom name="mover_7" class="collision" size="0.25"/>
+    </body>
+    <body name="mover_8" pos="-2.02763 -4.43157 3.65075" mocap="true">
+      <geom name="mover_8_visual" class="visual" quat="1 0 0 0" type="mesh" rgba="0.9 0.45 0.1 1" mesh="mover_frame"/>
+      <geom name="mover_8" class="collision" size="0.25"/>
+    </body>
+    <body name="mover_9" pos="3.97096 -4.39453 2.14777" mocap="true">
+      <geom name="mover_9_visual" class="visual" quat="1 0 0 0" type="mesh" rgba="0.9 0.45 0.1 1" mesh="mover_frame"/>
+      <geom name="mover_9" class="collision" size="0.25"/>
+    </body>
+    <body name="goal" pos="-3.75 -4.25 0.75" mocap="true">
+      <geom name="goal_marker" class="visual" size="0.15" rgba="0.9 0.1 0.1 0.8"/>
+    </body>
+  </worldbody>
+
+  <actuator>
+    <general name="uav_vx" joint="uav_x" ctrlrange="-2.5 2.5" ctrllimited="true" forcelimited="true" forcerange="-20 20" input="vel" biastype="affine" gainprm="20" biasprm="0 0 -20"/>
+    <general name="uav_vy" joint="uav_y" ctrlrange="-2.5 2.5" ctrllimited="true" forcelimited="true" forcerange="-20 20" input="vel" biastype="affine" gainprm="20" biasprm="0 0 -20"/>
+    <general name="uav_vz" joint="uav_z" ctrlrange="-2.5 2.5" ctrllimited="true" forcelimited="true" forcerange="-20 20" input="vel" biastype="affine" gainprm="20" biasprm="0 0 -20"/>
+  </actuator>
+
+  <keyframe>
+    <key name="start" qpos="-1.25 2.25 1.75"/>
+  </keyframe>
+</mujoco>

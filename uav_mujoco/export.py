@@ -1,0 +1,143 @@
+"""Export scenes, the UAV and the moving drone as MJCF plus mesh files, for use in other MuJoCo projects.
+
+    python -m uav_mujoco.export --permutation perm3 --seed 0 --out my_scene/
+    python -m uav_mujoco.export --kind complex --movers 4 --seed 7 --out my_scene/
+    python -m uav_mujoco.export --uav --out my_uav/
+    python -m uav_mujoco.export --assets            # regenerate the committed assets/ folder
+
+Each folder holds ``<name>.xml`` and ``meshes/``; the XML finds its meshes relative to itself, so it loads
+with ``mujoco.MjModel.from_xml_path`` from any working directory.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from .atomic import atomic_folder
+from .env_config import PERMUTATIONS, permutation_config
+from .errors import ConfigError
+from .scene import build_scene
+from .scene_config import SCENE_KINDS, SceneConfig, UavConfig
+from .spawn import sample_episode
+from .uav_body import add_mover, add_uav, configure_physics
+
+ASSETS = Path(__file__).resolve().parent.parent / "assets"
+MESH_DIR = "meshes"
+
+
+def write_spec(spec: mujoco.MjSpec, folder: str | Path, name: str) -> Path:
+    """Write ``spec`` as ``folder/name.xml`` with its mesh assets under ``folder/meshes`` (atomically)."""
+    folder = Path(folder)
+    assets = dict(spec.assets)
+    previous = spec.meshdir
+    spec.meshdir = MESH_DIR
+    try:
+        xml = spec.to_xml()
+    finally:
+        spec.meshdir = previous
+    with atomic_folder(folder) as tmp:
+        (tmp / MESH_DIR).mkdir()
+        for filename, data in sorted(assets.items()):
+            (tmp / MESH_DIR / filename).write_bytes(bytes(data))
+        (tmp / f"{name}.xml").write_text(xml)
+    return folder / f"{name}.xml"
+
+
+def uav_spec(config: UavConfig = UavConfig()) -> mujoco.MjSpec:
+    """The UAV alone (three slide joints, velocity servos), with a 'hover' keyframe 1 m up."""
+    spec = mujoco.MjSpec()
+    spec.modelname = "uav"
+    configure_physics(spec, SceneConfig().timestep)
+    add_uav(spec, config)
+    spec.add_key(name="hover", qpos=[0.0, 0.0, 1.0])
+    return spec
+
+
+def mover_spec() -> mujoco.MjSpec:
+    """One moving drone alone: a mocap body with a quadrotor visual and a collision sphere."""
+    spec = mujoco.MjSpec()
+    spec.modelname = "mover"
+    configure_physics(spec, SceneConfig().timestep)
+    add_mover(spec, 0, SceneConfig().mover_radius, pos=(0.0, 0.0, 1.0))
+    return spec
+
+
+def scene_spec(config: SceneConfig, seed: int, target_distance: float | None = None) -> mujoco.MjSpec:
+    """A built scene's spec with a 'start' keyframe placing the UAV at a sampled start point."""
+    rng = np.random.default_rng(seed)
+    scene = build_scene(config, rng)
+    start = scene.movers.reset()
+    episode = sample_episode(scene, rng, target_distance or 4.0, 0.25, 0.5, avoid=start, avoid_radius=1.5)
+    spec = scene.spec
+    spec.body("goal").pos = episode.goal.tolist()
+    spec.add_key(name="start", qpos=episode.start.tolist(), mpos=_mocap_positions(scene, episode))
+    return spec
+
+
+def _mocap_positions(scene, episode) -> list[float]:
+    mpos = np.zeros((scene.model.nmocap, 3))
+    mpos[scene.goal_mocap] = episode.goal
+    if len(scene.mover_mocap):
+        mpos[scene.mover_mocap] = scene.movers.reset()
+    return mpos.ravel().tolist()
+
+
+def export_assets(root: str | Path = ASSETS) -> list[Path]:
+    """Regenerate the committed exports: the UAV, a mover and one scene per Table III permutation."""
+    root = Path(root)
+    written = [write_spec(uav_spec(), root / "uav", "uav"), write_spec(mover_spec(), root / "mover", "mover")]
+    for index, name in enumerate(n for n in PERMUTATIONS if n.startswith("perm")):
+        cfg = permutation_config(name)
+        written.append(write_spec(scene_spec(cfg.scene, seed=index, target_distance=cfg.target_distance),
+                                  root / "scenes" / name, "scene"))
+    return written
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m uav_mujoco.export", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    what = p.add_mutually_exclusive_group(required=True)
+    what.add_argument("--permutation", choices=sorted(PERMUTATIONS), help="a Table III permutation")
+    what.add_argument("--kind", choices=SCENE_KINDS, help="a scene kind")
+    what.add_argument("--uav", action="store_true", help="the UAV model alone")
+    what.add_argument("--mover", action="store_true", help="the moving-drone model alone")
+    what.add_argument("--assets", action="store_true", help="regenerate the committed assets/ folder")
+    p.add_argument("--movers", type=int, default=0, help="moving drones (with --kind)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", type=Path, help="output folder (all but --assets)")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if not args.assets and args.out is None:
+        parser.error("--out is required (the folder to write)")
+    try:
+        if args.assets:
+            written = export_assets()
+        elif args.uav:
+            written = [write_spec(uav_spec(), args.out, "uav")]
+        elif args.mover:
+            written = [write_spec(mover_spec(), args.out, "mover")]
+        elif args.permutation:
+            cfg = permutation_config(args.permutation)
+            written = [write_spec(scene_spec(cfg.scene, args.seed, cfg.target_distance), args.out, "scene")]
+        else:
+            if args.movers < 0:
+                parser.error(f"--movers={args.movers} is invalid: must be >= 0")
+            cfg = SceneConfig(kind=args.kind, n_movers=args.movers)
+            written = [write_spec(scene_spec(cfg, args.seed), args.out, "scene")]
+    except ConfigError as error:
+        parser.error(str(error))
+    for path in written:
+        print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
