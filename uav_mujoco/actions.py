@@ -2,9 +2,10 @@
 
 Discrete index a maps to the direction ``DIRECTIONS[a]`` = (dx, dy, dz) with each component in
 {-1, 0, 1}: a = 9 * (dx + 1) + 3 * (dy + 1) + (dz + 1), so a = 13 is (0, 0, 0), hover. The command is
-the direction times the maximum speed per axis, so one step at full speed moves about one voxel along
-each non-zero axis, as Eq. 1's P_{t+1} = P_t + dP. A continuous action u in [-1, 1]^3 is clipped to that
-box (out-of-range values are clipped, non-finite ones raise) and scaled by the maximum speed.
+a displacement of one voxel along each non-zero axis, as Eq. 1's P_{t+1} = P_t + dP: the target is the
+centre of the voxel the UAV is in, plus dP voxels, and the env flies there with the velocity servos
+(see EnvConfig.position_gain). A continuous action u in [-1, 1]^3 is a velocity command u * max_speed;
+out-of-range values are clipped to the box, non-finite ones raise.
 """
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ import numpy as np
 ACTION_MODES = ("discrete", "continuous")
 DIRECTIONS = np.array(list(itertools.product((-1, 0, 1), repeat=3)), dtype=np.float64)
 HOVER = 13
+"""Index of (0, 0, 0): hold the centre of the current voxel."""
 
 
 def direction_index(direction) -> int:

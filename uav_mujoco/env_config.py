@@ -31,6 +31,9 @@ class EnvConfig:
     """Least distance in m between the start point and any mover's initial position."""
     control_period: float = 0.2
     """Seconds per env step; must be a whole number of physics timesteps."""
+    position_gain: float = 15.0
+    """Discrete mode: velocity command = gain * (target - position) per substep, in 1/s, clipped to
+    the UAV's max speed, where target = the centre of the UAV's voxel + dP * voxel (Eq. 1)."""
     max_episode_steps: int = 100
     """Time limit applied by TimeLimit on registered ids (truncation)."""
     render_width: int = 640
@@ -44,7 +47,7 @@ class EnvConfig:
             if not isinstance(getattr(self, name), kind):
                 fail(owner, name, getattr(self, name), f"must be a {kind.__name__}")
         check_choice(owner, "action_mode", self.action_mode, ACTION_MODES)
-        for name in ("target_distance", "goal_epsilon", "control_period"):
+        for name in ("target_distance", "goal_epsilon", "control_period", "position_gain"):
             check_positive(owner, name, getattr(self, name))
         for name in ("distance_tolerance", "spawn_clearance", "mover_clearance"):
             check_non_negative(owner, name, getattr(self, name))

@@ -89,12 +89,20 @@ class UavNavEnv(gym.Env):
             raise RuntimeError("step() called before reset(): call env.reset() first")
         command = to_command(self.config.action_mode, action)
         scene, data, cfg = self.scene, self.data, self.config
-        data.ctrl[:3] = command * cfg.scene.uav.max_speed
+        v_max = cfg.scene.uav.max_speed
+        discrete = cfg.action_mode == "discrete"
+        if discrete:  # Eq. 1: P_{t+1} = P_t + dP on the voxel lattice, flown by the velocity servos
+            target = scene.grid.centre_of(scene.grid.index_of(self._position) + command.astype(int))
+        else:
+            data.ctrl[:3] = command * v_max
         if len(scene.mover_mocap):
             data.mocap_pos[scene.mover_mocap] = scene.movers.advance(cfg.control_period)
         collision = "none"
         model = scene.model
+        qpos = scene.uav_qpos
         for _ in range(cfg.substeps):
+            if discrete:
+                data.ctrl[:3] = np.clip(cfg.position_gain * (target - data.qpos[qpos]), -v_max, v_max)
             mujoco.mj_step(model, data)
             if data.ncon:
                 collision = self._collision_kind()

@@ -29,11 +29,11 @@ class UavConfig:
     """Total mass in kg (carried by the collision geom; the visual mesh has no mass)."""
     collision_radius: float = 0.15
     """Radius of the collision sphere in m (the visual frame spans about 0.34 m)."""
-    velocity_gain: float = 20.0
+    velocity_gain: float = 40.0
     """Velocity-servo gain kv in N/(m/s): the commanded velocity is tracked with time constant mass/kv."""
-    max_acceleration: float = 20.0
+    max_acceleration: float = 30.0
     """Force limit of each axis actuator, as an acceleration in m/s^2 (force = mass * this)."""
-    max_speed: float = 2.5
+    max_speed: float = 4.0
     """Largest commanded speed per axis in m/s (actuator ctrlrange)."""
 
     def __post_init__(self) -> None:
