@@ -101,9 +101,9 @@
   </worldbody>
 
   <actuator>
-    <general name="uav_vx" joint="uav_x" ctrlrange="-2.5 2.5" ctrllimited="true" forcelimited="true" forcerange="-20 20" input="vel" biastype="affine" gainprm="20" biasprm="0 0 -20"/>
-    <general name="uav_vy" joint="uav_y" ctrlrange="-2.5 2.5" ctrllimited="true" forcelimited="true" forcerange="-20 20" input="vel" biastype="affine" gainprm="20" biasprm="0 0 -20"/>
-    <general name="uav_vz" joint="uav_z" ctrlrange="-2.5 2.5" ctrllimited="true" forcelimited="true" forcerange="-20 20" input="vel" biastype="affine" gainprm="20" biasprm="0 0 -20"/>
+    <general name="uav_vx" joint="uav_x" ctrlrange="-4 4" ctrllimited="true" forcelimited="true" forcerange="-30 30" input="vel" biastype="affine" gainprm="40" biasprm="0 0 -40"/>
+    <general name="uav_vy" joint="uav_y" ctrlrange="-4 4" ctrllimited="true" forcelimited="true" forcerange="-30 30" input="vel" biastype="affine" gainprm="40" biasprm="0 0 -40"/>
+    <general name="uav_vz" joint="uav_z" ctrlrange="-4 4" ctrllimited="true" forcelimited="true" forcerange="-30 30" input="vel" biastype="affine" gainprm="40" biasprm="0 0 -40"/>
   </actuator>
 
   <keyframe>
