@@ -1,0 +1,298 @@
+import warnings
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+
+import uav_mujoco
+from uav_mujoco import ENV_IDS, PERMUTATIONS, UavNavEnv
+from uav_mujoco.actions import DIRECTIONS, HOVER, direction_index
+from uav_mujoco.errors import ConfigError
+from uav_mujoco.policies import AStarFollower
+from uav_mujoco.rewards import REWARD_PRESETS, TERMS
+from uav_mujoco.scene_config import SceneConfig
+
+TERM_KEYS = [f"reward_{t}" for t in TERMS]
+EPISODE_KEYS = ["is_success", "collision", "path_length", "start_goal_distance", "optimal_path_length", "steps"]
+
+
+def test_ids_are_registered_with_time_limits():
+    assert set(ENV_IDS) == {"perm1", "perm2", "perm3", "perm4", "perm5", "perm6", "complex"}
+    for name, env_id in ENV_IDS.items():
+        assert gym.spec(env_id).max_episode_steps == PERMUTATIONS[name].max_episode_steps
+
+
+@pytest.mark.parametrize("mode", ["discrete", "continuous"])
+def test_gymnasium_check_env_passes_without_warnings(mode):
+    env = gym.make(ENV_IDS["perm3"], action_mode=mode).unwrapped
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        gym_check_env(env)
+    assert [str(w.message) for w in caught] == []
+
+
+def test_sb3_check_env_warns_only_about_the_3d_map_shape():
+    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    env = gym.make(ENV_IDS["perm4"]).unwrapped
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        sb3_checker.check_env(env)
+    messages = [str(w.message) for w in caught]
+    # expected: a (C, 15, 15, 15) map is neither an image nor a vector; the package's Conv3d extractor handles it
+    assert all("unconventional shape" in m for m in messages), messages
+
+
+def _rollout(env_id, seed, steps, **kwargs):
+    env = gym.make(env_id, **kwargs)
+    obs, info = env.reset(seed=seed)
+    env.action_space.seed(seed)
+    trace = [(obs, 0.0, info)]
+    for _ in range(steps):
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        trace.append((obs, reward, info))
+        if terminated or truncated:
+            obs, info = env.reset()
+            trace.append((obs, 0.0, info))
+    env.close()
+    return trace
+
+
+@pytest.mark.parametrize("name", sorted(PERMUTATIONS))
+def test_same_seed_same_rollout_over_1000_steps(name):
+    a = _rollout(ENV_IDS[name], 3, 1000)
+    b = _rollout(ENV_IDS[name], 3, 1000)
+    assert len(a) == len(b)
+    for (oa, ra, ia), (ob, rb, ib) in zip(a, b):
+        np.testing.assert_array_equal(oa["map"], ob["map"])
+        np.testing.assert_array_equal(oa["goal"], ob["goal"])
+        assert ra == rb and ia == ib
+    c = _rollout(ENV_IDS[name], 4, 20)
+    assert any(not np.array_equal(x[0]["goal"], y[0]["goal"]) for x, y in zip(a, c))
+
+
+def test_observations_are_fresh_arrays_and_not_constant():
+    env = gym.make(ENV_IDS["perm4"])
+    obs, _ = env.reset(seed=0)
+    previous = obs
+    seen_maps = [obs["map"].copy()]
+    for _ in range(10):
+        obs, *_ = env.step(env.action_space.sample())
+        for key in ("map", "goal"):
+            assert not np.shares_memory(obs[key], previous[key])
+        seen_maps.append(obs["map"].copy())
+        previous = obs
+    assert obs in env.observation_space
+    assert any(m.any() for m in seen_maps) and not all(m.all() for m in seen_maps)
+
+
+@pytest.mark.parametrize("preset", sorted(REWARD_PRESETS))
+def test_reward_is_the_sum_of_the_info_terms(preset):
+    env = gym.make(ENV_IDS["perm3"], reward=preset)
+    env.reset(seed=1)
+    for _ in range(300):
+        _, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        assert set(TERM_KEYS + EPISODE_KEYS) <= set(info)
+        assert reward == pytest.approx(sum(info[k] for k in TERM_KEYS), abs=1e-12)
+        if terminated or truncated:
+            env.reset()
+
+
+def test_reward_presets_hold_table_one():
+    assert vars(REWARD_PRESETS["dqn"]) == dict(goal=100.0, collision=-30.0, dist=4.0, time=-0.05, step=-0.001)
+    assert vars(REWARD_PRESETS["ddpg"]) == dict(goal=100.0, collision=-30.0, dist=4.0, time=0.0, step=-0.001)
+    assert vars(REWARD_PRESETS["ppo"]) == dict(goal=10.0, collision=-10.0, dist=0.1, time=0.0, step=-0.001)
+
+
+def _contacts_at(env, position):
+    scene = env.scene
+    data = mujoco.MjData(scene.model)
+    data.qpos[scene.uav_qpos] = position
+    data.mocap_pos[:] = env.data.mocap_pos
+    mujoco.mj_forward(scene.model, data)
+    return data.ncon
+
+
+@pytest.mark.parametrize("name", sorted(PERMUTATIONS))
+def test_spawn_validity_over_1000_resets(name):
+    env = UavNavEnv(permutation=name)
+    cfg = env.config
+    for seed in range(1000):
+        _, info = env.reset(seed=seed)
+        ep = env.episode
+        assert abs(np.linalg.norm(ep.goal - ep.start) - cfg.target_distance) <= cfg.distance_tolerance + 1e-9
+        assert _contacts_at(env, ep.start) == 0 and _contacts_at(env, ep.goal) == 0
+        assert ep.path and info["optimal_path_length"] >= info["start_goal_distance"] - 1e-9
+        grid = env.scene.grid
+        assert tuple(grid.index_of(ep.start)) == ep.path[0] and tuple(grid.index_of(ep.goal)) == ep.path[-1]
+        if len(env.scene.mover_mocap):
+            movers = env.data.mocap_pos[env.scene.mover_mocap]
+            assert np.linalg.norm(movers - ep.start, axis=1).min() >= cfg.mover_clearance - 1e-9
+
+
+def test_flight_into_a_wall_ends_with_a_static_collision():
+    env = UavNavEnv(permutation="perm2")
+    env.reset(seed=0)
+    wall = next(n for n, k in env.scene.elements.items() if k == "wall")
+    g = env.scene.model.geom(wall)
+    # fly along the wall's thin axis from 1 m in front of it
+    axis = int(np.argmin(g.size[:2]))
+    start = g.pos.copy()
+    start[2] = min(1.0, 2 * g.size[2] - 0.3)
+    start[axis] -= g.size[axis] + 1.0
+    env.data.qpos[env.scene.uav_qpos] = start
+    env._position = start.copy()
+    mujoco.mj_forward(env.scene.model, env.data)
+    direction = np.zeros(3, dtype=int)
+    direction[axis] = 1
+    for _ in range(20):
+        _, reward, terminated, _, info = env.step(direction_index(direction))
+        if terminated:
+            break
+    assert terminated and info["collision"] == "static" and not info["is_success"]
+    assert info["reward_collision"] == env.config.reward.collision
+
+
+def test_flight_into_a_mover_ends_with_a_dynamic_collision():
+    env = UavNavEnv(permutation="perm3", scene=SceneConfig(kind="empty", n_movers=1, mover_speed_range=(1e-3, 1e-3)))
+    env.reset(seed=0)
+    mover = env.data.mocap_pos[env.scene.mover_mocap[0]].copy()
+    start = mover - np.array([1.2, 0, 0])
+    if start[0] < env.scene.grid.lo[0] + 0.5:
+        start = mover + np.array([1.2, 0, 0])
+    env.data.qpos[env.scene.uav_qpos] = start
+    env._position = start.copy()
+    mujoco.mj_forward(env.scene.model, env.data)
+    command = np.sign(mover - start) * (np.abs(mover - start) > 0.05)
+    for _ in range(20):
+        _, _, terminated, _, info = env.step(direction_index(command))
+        if terminated:
+            break
+    assert terminated and info["collision"] == "dynamic"
+
+
+@pytest.mark.parametrize("name", ["perm1", "perm2"])
+@pytest.mark.parametrize("mode", ["discrete", "continuous"])
+def test_following_the_astar_path_reaches_the_goal(name, mode):
+    env = gym.make(ENV_IDS[name], action_mode=mode)
+    policy = AStarFollower(env)
+    for seed in range(20):
+        obs, info = env.reset(seed=seed)
+        policy.reset()
+        done = False
+        while not done:
+            obs, _, terminated, truncated, info = env.step(policy(obs))
+            done = terminated or truncated
+        assert info["is_success"], (seed, info)
+        assert info["reward_goal"] == env.unwrapped.config.reward.goal
+        assert info["path_length"] == pytest.approx(info["optimal_path_length"], rel=0.1)
+
+
+def test_static_permutations_with_movers_are_flown_by_the_planner_mostly():
+    env = gym.make(ENV_IDS["perm5"])
+    policy = AStarFollower(env)
+    outcomes = []
+    for seed in range(20):
+        obs, _ = env.reset(seed=seed)
+        policy.reset()
+        done = False
+        while not done:
+            obs, _, terminated, truncated, info = env.step(policy(obs))
+            done = terminated or truncated
+        outcomes.append(info["collision"] if not info["is_success"] else "success")
+    assert outcomes.count("static") == 0  # the planner's path never meets a static obstacle
+    assert outcomes.count("success") >= 12
+
+
+def test_discrete_actions_move_one_voxel():
+    env = UavNavEnv(permutation="perm1")
+    env.reset(seed=5)
+    start = env.data.qpos[env.scene.uav_qpos].copy()
+    env.step(direction_index((1, 0, 0)))
+    env.step(HOVER)
+    moved = env.data.qpos[env.scene.uav_qpos] - start
+    np.testing.assert_allclose(moved, [env.config.scene.voxel_size, 0, 0], atol=0.03)
+    assert DIRECTIONS[HOVER].tolist() == [0, 0, 0] and len(DIRECTIONS) == 27
+
+
+def test_continuous_actions_are_clipped_and_nan_raises():
+    env = UavNavEnv(permutation="perm1", action_mode="continuous")
+    env.reset(seed=0)
+    env.step(np.array([5.0, 0.0, 0.0]))
+    assert env.data.ctrl[0] == pytest.approx(env.config.scene.uav.max_speed)
+    with pytest.raises(ValueError, match="NaN or infinity"):
+        env.step(np.array([np.nan, 0.0, 0.0]))
+    with pytest.raises(ValueError, match="3 numbers"):
+        env.step(np.zeros(2))
+
+
+def test_discrete_bad_actions_raise():
+    env = UavNavEnv(permutation="perm1")
+    env.reset(seed=0)
+    for bad in (27, -1, 2.5, float("nan")):
+        with pytest.raises(ValueError, match="integer in \\[0, 26\\]"):
+            env.step(bad)
+
+
+def test_step_before_reset_raises():
+    with pytest.raises(RuntimeError, match="call env.reset\\(\\) first"):
+        UavNavEnv().step(0)
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    (dict(action_mode="joystick"), r"EnvConfig\.action_mode='joystick' is invalid"),
+    (dict(target_distance=0), r"EnvConfig\.target_distance=0 is invalid"),
+    (dict(target_distance=40.0), r"EnvConfig\.target_distance=40.0 is invalid"),
+    (dict(goal_epsilon=-1), r"EnvConfig\.goal_epsilon=-1 is invalid"),
+    (dict(control_period=0.15), r"EnvConfig\.control_period=0.15 is invalid: must be a whole multiple"),
+    (dict(max_episode_steps=0), r"EnvConfig\.max_episode_steps=0 is invalid"),
+    (dict(reward="sac"), r"RewardConfig\.preset='sac' is invalid: must be one of 'dqn', 'ddpg', 'ppo'"),
+    (dict(render_camera="top"), r"EnvConfig\.render_camera='top' is invalid"),
+    (dict(permutation="perm9"), r"permutation\.name='perm9' is invalid"),
+    (dict(spawn_clearance=float("nan")), r"EnvConfig\.spawn_clearance=nan is invalid"),
+    (dict(warp_speed=3), r"permutation_config\.overrides=\['warp_speed'\] is invalid"),
+])
+def test_bad_env_config_is_refused_at_construction(kwargs, match):
+    with pytest.raises(ConfigError, match=match):
+        UavNavEnv(**kwargs)
+
+
+def test_rgb_array_render_is_lazy_and_closed():
+    env = gym.make(ENV_IDS["perm2"], render_mode="rgb_array")
+    env.reset(seed=0)
+    assert env.unwrapped._renderer is None
+    frame = env.render()
+    assert frame.shape == (480, 640, 3) and frame.mean() > 10
+    env.close()
+    assert env.unwrapped._renderer is None
+
+
+def test_make_vec_works():
+    envs = gym.make_vec(ENV_IDS["perm1"], num_envs=2, vectorization_mode="sync")
+    obs, _ = envs.reset(seed=0)
+    assert obs["map"].shape == (2, 1, 15, 15, 15) and obs["goal"].shape == (2, 3)
+    obs, reward, terminated, truncated, info = envs.step(envs.action_space.sample())
+    assert reward.shape == (2,) and "is_success" in info
+    envs.close()
+
+
+@pytest.mark.slow
+def test_100k_step_random_soak_has_no_nan_and_no_warning():
+    steps = 0
+    for name, mode, count in (("perm1", "discrete", 50_000), ("perm3", "continuous", 30_000),
+                              ("complex", "discrete", 20_000)):
+        env = gym.make(ENV_IDS[name], action_mode=mode)
+        env.reset(seed=0)
+        env.action_space.seed(0)
+        for _ in range(count):
+            obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+            steps += 1
+            assert np.isfinite(reward) and np.all(np.isfinite(obs["goal"]))
+            if terminated or truncated:
+                data = env.unwrapped.data
+                assert not any(w.number for w in data.warning), name
+                env.reset()
+        assert not any(w.number for w in env.unwrapped.data.warning)
+        assert np.all(np.isfinite(env.unwrapped.data.qpos))
+    assert steps == 100_000
