@@ -67,6 +67,7 @@ class UavNavEnv(gym.Env):
         movers_start = scene.movers.reset()
         self.episode = sample_episode(scene, self.np_random, cfg.target_distance, cfg.distance_tolerance,
                                       cfg.spawn_clearance, avoid=movers_start, avoid_radius=cfg.mover_clearance,
+                                      goal_avoid_radius=cfg.scene.mover_radius + cfg.scene.uav.collision_radius + 0.1,
                                       planner=GridPlanner(scene.occupied))
         self.data = data = mujoco.MjData(scene.model)
         data.qpos[scene.uav_qpos] = self.episode.start

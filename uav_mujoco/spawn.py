@@ -33,10 +33,11 @@ def spawn_candidates(scene: Scene, clearance: float) -> np.ndarray:
 
 
 def sample_episode(scene: Scene, rng: np.random.Generator, distance: float, tolerance: float,
-                   clearance: float, avoid=(), avoid_radius: float = 0.0,
+                   clearance: float, avoid=(), avoid_radius: float = 0.0, goal_avoid_radius: float = 0.0,
                    planner: GridPlanner | None = None) -> Episode:
     """Draw start and goal voxel centres ``distance`` +- ``tolerance`` apart, both with ``clearance``,
-    the start at least ``avoid_radius`` from every point of ``avoid``, and joined by an A* path."""
+    the start at least ``avoid_radius`` and the goal ``goal_avoid_radius`` from every point of ``avoid``
+    (the movers' initial positions), and joined by an A* path."""
     grid = scene.grid
     candidates = spawn_candidates(scene, clearance)
     cells = np.argwhere(candidates)
@@ -44,8 +45,11 @@ def sample_episode(scene: Scene, rng: np.random.Generator, distance: float, tole
         raise LayoutError(f"no free voxel with spawn_clearance={clearance} m in this scene: lower it")
     centres = grid.centre_of(cells)
     start_ok = np.ones(len(cells), dtype=bool)
+    goal_ok = np.ones(len(cells), dtype=bool)
     for point in np.asarray(avoid, dtype=float).reshape(-1, 3):
-        start_ok &= np.linalg.norm(centres - point, axis=1) >= avoid_radius
+        gap = np.linalg.norm(centres - point, axis=1)
+        start_ok &= gap >= avoid_radius
+        goal_ok &= gap >= goal_avoid_radius
     starts = np.flatnonzero(start_ok)
     if not len(starts):
         raise LayoutError(f"no start voxel {avoid_radius} m away from the movers: lower mover_clearance")
@@ -53,7 +57,7 @@ def sample_episode(scene: Scene, rng: np.random.Generator, distance: float, tole
     for _ in range(ATTEMPTS):
         s = int(rng.choice(starts))
         gap = np.linalg.norm(centres - centres[s], axis=1)
-        goals = np.flatnonzero(np.abs(gap - distance) <= tolerance)
+        goals = np.flatnonzero((np.abs(gap - distance) <= tolerance) & goal_ok)
         if not len(goals):
             continue
         g = int(rng.choice(goals))

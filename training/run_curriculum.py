@@ -1,0 +1,137 @@
+"""Train PPO, DQN and/or DDPG through the paper's curriculum (Table III permutations in order).
+
+    python training/run_curriculum.py                       # the embedded default (about 10 min here)
+    python training/run_curriculum.py --algo all --stages perm1,perm2 --steps-per-stage 60000
+    python training/run_curriculum.py --algo dqn --advance-threshold 0.9 --freeze-extractor
+    python training/run_curriculum.py --algo ppo --start-stage 6      # straight to the last stage
+    python training/run_curriculum.py --set hyperparameters.learning_rate=1e-4 --set ppo.n_envs=2
+    python training/run_curriculum.py --resume runs/20261212-130000
+
+Every run writes a folder (default runs/<time>) with the resolved config, the command line, checkpoints,
+the best and final model of each stage, eval.csv and plots; --resume continues it after an interruption.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import os
+import shlex
+import sys
+import tomllib
+from pathlib import Path
+
+from uav_mujoco.agents.allocator import tune_malloc
+
+# The embedded default: PPO, DQN and DDPG each through permutations 1 and 2 on a small budget; it
+# finishes within 15 minutes on a 2-core machine and shows learning on permutation 1.
+DEFAULT_ARGS = ["--algo", "all", "--stages", "perm1,perm2", "--steps-per-stage", "12000",
+                "--eval-freq", "4000", "--eval-episodes", "20", "--set", "ppo.hyperparameters.learning_rate=3e-4",
+                "--set", "ppo.hyperparameters.n_steps=512"]
+
+
+def parser() -> argparse.ArgumentParser:
+    from uav_mujoco.agents.presets import ALGORITHMS
+    from uav_mujoco.env_config import PERMUTATIONS
+    p = argparse.ArgumentParser(prog="run_curriculum.py", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--algo", default="ppo", help=f"one of {', '.join(ALGORITHMS)}, a comma list, or 'all'")
+    p.add_argument("--stages", default=",".join(n for n in PERMUTATIONS if n.startswith("perm")),
+                   help=f"comma list of permutations in order ({', '.join(PERMUTATIONS)})")
+    p.add_argument("--steps-per-stage", type=int, default=100_000)
+    p.add_argument("--advance-threshold", type=float, default=None,
+                   help="leave a stage once evaluation success reaches this rate (0-1)")
+    p.add_argument("--start-stage", type=int, default=1, help="1-based stage to start from, from scratch")
+    p.add_argument("--freeze-extractor", action="store_true", help="freeze the Conv3d extractor after stage 1")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--n-envs", type=int, default=None, help="parallel envs (default: the preset's)")
+    p.add_argument("--vec", choices=("dummy", "subproc"), default="dummy",
+                   help="DummyVecEnv or SubprocVecEnv for the parallel envs")
+    p.add_argument("--eval-freq", type=int, default=5_000, help="env steps between evaluations")
+    p.add_argument("--eval-episodes", type=int, default=20)
+    p.add_argument("--checkpoint-freq", type=int, default=10_000)
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a preset value, e.g. hyperparameters.gamma=0.99 or dqn.n_envs=2")
+    p.add_argument("--config", type=Path, help="TOML file of overrides ([ppo], [dqn], [ddpg] or top level)")
+    p.add_argument("--run-dir", type=Path, default=None)
+    p.add_argument("--resume", type=Path, default=None, help="continue the run in this folder")
+    p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--no-video", action="store_true")
+    return p
+
+
+def build_config(args: argparse.Namespace, p: argparse.ArgumentParser):
+    from uav_mujoco.agents.curriculum import RunConfig, resolve_presets
+    from uav_mujoco.agents.presets import ALGORITHMS, parse_assignment
+    from uav_mujoco.errors import ConfigError
+
+    algorithms = ALGORITHMS if args.algo == "all" else tuple(a.strip() for a in args.algo.split(","))
+    for a in algorithms:
+        if a not in ALGORITHMS:
+            p.error(f"--algo {a!r} is invalid: choose from {', '.join(ALGORITHMS)} or 'all'")
+    changes_all: dict = {}
+    changes_by_algo: dict[str, dict] = {a: {} for a in ALGORITHMS}
+    try:
+        if args.config is not None:
+            if not args.config.exists():
+                p.error(f"--config {args.config} does not exist")
+            data = tomllib.loads(args.config.read_text())
+            for key, value in data.items():
+                (changes_by_algo[key].update(value) if key in ALGORITHMS else changes_all.update({key: value}))
+        for text in args.set:
+            change = parse_assignment(text)
+            key = next(iter(change))
+            if key in ALGORITHMS:
+                _deep_update(changes_by_algo[key], change[key])
+            else:
+                _deep_update(changes_all, change)
+        presets = resolve_presets(algorithms, changes_all, changes_by_algo)
+        return RunConfig(algorithms=tuple(algorithms), stages=tuple(s.strip() for s in args.stages.split(",")),
+                         steps_per_stage=args.steps_per_stage, advance_threshold=args.advance_threshold,
+                         start_stage=args.start_stage, freeze_extractor=args.freeze_extractor, seed=args.seed,
+                         n_envs=args.n_envs, vec=args.vec, eval_freq=args.eval_freq,
+                         eval_episodes=args.eval_episodes, checkpoint_freq=args.checkpoint_freq,
+                         presets=presets, record_video=not args.no_video)
+    except (ConfigError, tomllib.TOMLDecodeError) as error:
+        p.error(str(error))
+
+
+def _deep_update(target: dict, change: dict) -> None:
+    for key, value in change.items():
+        if isinstance(value, dict) and isinstance(target.get(key), dict):
+            _deep_update(target[key], value)
+        else:
+            target[key] = value
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    tune_malloc()
+    import torch
+    torch.set_num_threads(min(2, os.cpu_count() or 1))
+    from uav_mujoco.agents.curriculum import RunConfig, run_curriculum
+
+    p = parser()
+    args = p.parse_args(argv if argv else DEFAULT_ARGS)
+    if args.resume is not None:
+        config_file = args.resume / "config.json"
+        if not config_file.exists():
+            p.error(f"--resume {args.resume} holds no config.json: not a run folder")
+        config = RunConfig.from_json(config_file.read_text())
+        run_dir = args.resume
+    else:
+        config = build_config(args, p)
+        run_dir = args.run_dir or Path("runs") / dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+    command = shlex.join([sys.executable, *sys.argv]) if argv is None or argv == sys.argv[1:] else \
+        shlex.join(["run_curriculum.py", *argv])
+    print(f"run folder: {run_dir}", flush=True)
+    results = run_curriculum(config, run_dir, command=command, progress_bar=not args.no_progress)
+    for algorithm, rows in results.items():
+        finals = {}
+        for row in rows:
+            finals[row["permutation"]] = float(row["success_rate"])
+        print(f"{algorithm}: final evaluation success per stage {finals}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

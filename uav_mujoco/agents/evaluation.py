@@ -1,0 +1,78 @@
+"""Deterministic evaluation on held-out seeds: success, collisions (static and dynamic), path length, SPL.
+
+SPL follows Anderson et al. (2018): the mean over episodes of S_i * l_i / max(p_i, l_i), with S_i the
+success flag, l_i the A*-optimal length and p_i the flown length, so failures count as 0.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Callable
+
+import gymnasium as gym
+import numpy as np
+
+EVAL_SEED_BASE = 1_000_000
+"""Evaluation episodes use seeds EVAL_SEED_BASE + i, never used for training (training seeds are small)."""
+
+
+@dataclass(frozen=True)
+class EvalResult:
+    episodes: int
+    success_rate: float
+    collision_rate: float
+    static_collision_rate: float
+    dynamic_collision_rate: float
+    timeout_rate: float
+    mean_path_length: float
+    """Mean flown length in m over all episodes."""
+    mean_success_path_length: float
+    """Mean flown length in m over successful episodes (nan when none)."""
+    mean_optimal_length: float
+    spl: float
+    mean_return: float
+
+    def as_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+def evaluate(policy: Callable[[dict], np.ndarray], env: gym.Env, episodes: int,
+             seed_base: int = EVAL_SEED_BASE, on_episode_start: Callable[[], None] | None = None) -> EvalResult:
+    """Run ``episodes`` episodes of ``policy(obs) -> action`` on ``env`` (a TimeLimit-wrapped UavNavEnv)."""
+    outcomes, flown, optimal, returns = [], [], [], []
+    for i in range(episodes):
+        obs, info = env.reset(seed=seed_base + i)
+        if on_episode_start is not None:
+            on_episode_start()
+        total, done = 0.0, False
+        while not done:
+            obs, reward, terminated, truncated, info = env.step(policy(obs))
+            total += float(reward)
+            done = terminated or truncated
+        outcomes.append("success" if info["is_success"] else info["collision"] if info["collision"] != "none"
+                        else "timeout")
+        flown.append(info["path_length"])
+        optimal.append(info["optimal_path_length"])
+        returns.append(total)
+    outcomes = np.array(outcomes)
+    flown, optimal = np.array(flown), np.array(optimal)
+    success = outcomes == "success"
+    spl = np.where(success, optimal / np.maximum(flown, optimal), 0.0)
+    rate = lambda kind: float(np.mean(outcomes == kind))  # noqa: E731
+    return EvalResult(
+        episodes=episodes, success_rate=rate("success"),
+        collision_rate=rate("static") + rate("dynamic"), static_collision_rate=rate("static"),
+        dynamic_collision_rate=rate("dynamic"), timeout_rate=rate("timeout"),
+        mean_path_length=float(flown.mean()),
+        mean_success_path_length=float(flown[success].mean()) if success.any() else float("nan"),
+        mean_optimal_length=float(optimal.mean()), spl=float(spl.mean()), mean_return=float(np.mean(returns)))
+
+
+def model_policy(model, vec_normalize=None) -> Callable[[dict], np.ndarray]:
+    """Deterministic actions of an SB3 model for one (unbatched) observation."""
+    def act(obs: dict) -> np.ndarray:
+        batch = {k: v[None] for k, v in obs.items()}
+        if vec_normalize is not None:
+            batch = vec_normalize.normalize_obs(batch)
+        action, _ = model.predict(batch, deterministic=True)
+        return action[0]
+    return act

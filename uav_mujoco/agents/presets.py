@@ -1,0 +1,78 @@
+"""Hyperparameter presets (data files, one per algorithm) and their overrides from a CLI or a TOML file."""
+from __future__ import annotations
+
+import copy
+import tomllib
+from importlib import resources
+from typing import Any
+
+from ..errors import ConfigError
+
+ALGORITHMS = ("ppo", "dqn", "ddpg")
+ACTION_MODES = {"ppo": ("discrete", "continuous"), "dqn": ("discrete",), "ddpg": ("continuous",)}
+
+
+def load_preset(algorithm: str) -> dict[str, Any]:
+    """The Table II preset of ``algorithm`` as a nested dict."""
+    if algorithm not in ALGORITHMS:
+        raise ConfigError(f"algorithm={algorithm!r} is invalid: must be one of {', '.join(ALGORITHMS)}")
+    text = resources.files(__package__).joinpath("presets", f"{algorithm}.toml").read_text()
+    return tomllib.loads(text)
+
+
+def merge(preset: dict[str, Any], changes: dict[str, Any], where: str = "override") -> dict[str, Any]:
+    """A copy of ``preset`` with ``changes`` (nested dict) applied; unknown keys raise, listing valid ones."""
+    out = _merge(preset, changes, where)
+    validate(out)
+    return out
+
+
+def _merge(preset: dict[str, Any], changes: dict[str, Any], where: str) -> dict[str, Any]:
+    out = copy.deepcopy(preset)
+    for key, value in changes.items():
+        if key not in out:
+            raise ConfigError(f"{where} key {key!r} is invalid: valid keys are {', '.join(sorted(out))}")
+        if isinstance(out[key], dict):
+            if not isinstance(value, dict):
+                raise ConfigError(f"{where} key {key!r} must be a table of {', '.join(sorted(out[key]))}")
+            out[key] = _merge(out[key], value, f"{where} {key}")
+        else:
+            out[key] = value
+    return out
+
+
+def parse_assignment(text: str) -> dict[str, Any]:
+    """'hyperparameters.learning_rate=3e-4' -> {'hyperparameters': {'learning_rate': 0.0003}} (TOML values)."""
+    if "=" not in text:
+        raise ConfigError(f"--set {text!r} is invalid: use KEY=VALUE, e.g. hyperparameters.learning_rate=3e-4")
+    key, raw = (part.strip() for part in text.split("=", 1))
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw  # a bare word, e.g. a preset name
+    out: dict[str, Any] = {}
+    node = out
+    parts = key.split(".")
+    for part in parts[:-1]:
+        node = node.setdefault(part, {})
+    node[parts[-1]] = value
+    return out
+
+
+def validate(preset: dict[str, Any]) -> None:
+    algorithm = preset.get("algorithm")
+    if algorithm not in ALGORITHMS:
+        raise ConfigError(f"algorithm={algorithm!r} is invalid: must be one of {', '.join(ALGORITHMS)}")
+    mode = preset.get("action_mode")
+    if mode not in ACTION_MODES[algorithm]:
+        raise ConfigError(f"action_mode={mode!r} does not fit {algorithm}: it takes "
+                          f"{' or '.join(repr(m) for m in ACTION_MODES[algorithm])}")
+    from ..rewards import REWARD_PRESETS
+    if preset.get("reward") not in REWARD_PRESETS:
+        raise ConfigError(f"reward={preset.get('reward')!r} is invalid: must be one of {', '.join(REWARD_PRESETS)}")
+    n_envs = preset.get("n_envs")
+    if isinstance(n_envs, bool) or not isinstance(n_envs, int) or n_envs < 1:
+        raise ConfigError(f"n_envs={n_envs!r} is invalid: must be an integer >= 1")
+    for key, value in preset["hyperparameters"].items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or value != value:
+            raise ConfigError(f"hyperparameters.{key}={value!r} is invalid: must be a number")
