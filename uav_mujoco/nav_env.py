@@ -58,18 +58,25 @@ class UavNavEnv(gym.Env):
         self.episode: Episode | None = None
         self._renderer: mujoco.Renderer | None = None
         self._render_model: mujoco.MjModel | None = None
+        self._planner: GridPlanner | None = None
 
     # -- episode -------------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         cfg = self.config
-        self.scene = scene = build_scene(cfg.scene, self.np_random)
+        # an empty arena without movers has one layout only: it is built once and reused
+        if self.scene is None or not self._layout_is_fixed():
+            self.scene = build_scene(cfg.scene, self.np_random)
+            self._planner = GridPlanner(self.scene.occupied)
+            self.data = mujoco.MjData(self.scene.model)
+        scene = self.scene
         movers_start = scene.movers.reset()
         self.episode = sample_episode(scene, self.np_random, cfg.target_distance, cfg.distance_tolerance,
                                       cfg.spawn_clearance, avoid=movers_start, avoid_radius=cfg.mover_clearance,
                                       goal_avoid_radius=cfg.scene.mover_radius + cfg.scene.uav.collision_radius + 0.1,
-                                      planner=GridPlanner(scene.occupied))
-        self.data = data = mujoco.MjData(scene.model)
+                                      planner=self._planner)
+        data = self.data
+        mujoco.mj_resetData(scene.model, data)
         data.qpos[scene.uav_qpos] = self.episode.start
         data.mocap_pos[scene.goal_mocap] = self.episode.goal
         if len(scene.mover_mocap):
@@ -85,8 +92,11 @@ class UavNavEnv(gym.Env):
         info.pop("_reward")
         return self._observation(), info
 
+    def _layout_is_fixed(self) -> bool:
+        return self.config.scene.kind == "empty" and self.config.scene.n_movers == 0
+
     def step(self, action):
-        if self.data is None:
+        if self.episode is None:
             raise RuntimeError("step() called before reset(): call env.reset() first")
         command = to_command(self.config.action_mode, action)
         scene, data, cfg = self.scene, self.data, self.config
