@@ -1,0 +1,189 @@
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+pytest.importorskip("stable_baselines3")
+
+from uav_mujoco import UavNavEnv  # noqa: E402
+from uav_mujoco.agents.extractor import VoxelExtractor  # noqa: E402
+from uav_mujoco.agents.factory import ALGORITHM_CLASSES, extractors  # noqa: E402
+from uav_mujoco.agents.presets import load_preset, merge, parse_assignment  # noqa: E402
+from uav_mujoco.errors import ConfigError  # noqa: E402
+from uav_mujoco.sensor import MapConfig  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+SCRIPT = ROOT / "training" / "run_curriculum.py"
+# tiny budgets: a few hundred steps per stage
+TINY = {
+    "ppo": ["--set", "ppo.n_envs=2", "--set", "ppo.hyperparameters.n_steps=64", "--set",
+            "ppo.hyperparameters.batch_size=64", "--set", "ppo.hyperparameters.n_epochs=2"],
+    "dqn": ["--set", "dqn.hyperparameters.learning_starts=50", "--set", "dqn.hyperparameters.batch_size=32",
+            "--set", "dqn.hyperparameters.buffer_size=2000"],
+    "ddpg": ["--set", "ddpg.hyperparameters.learning_starts=50", "--set", "ddpg.hyperparameters.batch_size=32",
+             "--set", "ddpg.hyperparameters.buffer_size=2000", "--set", "ddpg.hyperparameters.train_freq=50"],
+}
+
+
+@pytest.mark.parametrize("channels", [("occupancy",), ("occupancy", "movers", "previous")])
+def test_extractor_shape_and_gradients_reach_every_layer(channels):
+    env = UavNavEnv(permutation="perm3", map=MapConfig(channels=channels))
+    space = env.observation_space
+    extractor = VoxelExtractor(space)
+    batch = {"map": torch.as_tensor(np.stack([space["map"].sample() for _ in range(5)])),
+             "goal": torch.as_tensor(np.stack([space["goal"].sample() for _ in range(5)]))}
+    features = extractor(batch)
+    assert features.shape == (5, extractor.features_dim)
+    features.square().sum().backward()
+    for name, p in extractor.named_parameters():
+        assert p.grad is not None and p.grad.abs().sum() > 0, name
+
+
+def _run(tmp_path: Path, algorithm: str, *extra: str, run_dir: str = "run") -> subprocess.CompletedProcess:
+    cmd = [sys.executable, str(SCRIPT), "--algo", algorithm, "--stages", "perm1,perm2", "--steps-per-stage", "300",
+           "--eval-freq", "150", "--eval-episodes", "2", "--checkpoint-freq", "100", "--no-progress", "--no-video",
+           "--run-dir", str(tmp_path / run_dir), *TINY[algorithm], *extra]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp_path)
+
+
+def _extractor_tensors(path: Path, algorithm: str) -> dict[str, dict[str, "torch.Tensor"]]:
+    model = ALGORITHM_CLASSES[algorithm].load(path, device="cpu")
+    return {name: {k: v.clone() for k, v in m.state_dict().items()} for name, m in extractors(model).items()}
+
+
+def _head_tensors(path: Path, algorithm: str) -> dict[str, "torch.Tensor"]:
+    model = ALGORITHM_CLASSES[algorithm].load(path, device="cpu")
+    return {k: v.clone() for k, v in model.policy.state_dict().items() if "features_extractor" not in k}
+
+
+@pytest.mark.parametrize("algorithm", ["ppo", "dqn", "ddpg"])
+def test_two_stages_transfer_weights_and_freeze_the_extractor(tmp_path, algorithm):
+    result = _run(tmp_path, algorithm, "--freeze-extractor")
+    assert result.returncode == 0, result.stderr[-3000:]
+    folder = tmp_path / "run" / algorithm
+    first, second = folder / "stage1_perm1" / "final_model.zip", folder / "stage2_perm2" / "final_model.zip"
+    a, b = _extractor_tensors(first, algorithm), _extractor_tensors(second, algorithm)
+    online = next(iter(a))
+    for copy in a:
+        for key, value in a[copy].items():
+            if copy.endswith("_target"):
+                # target copies only move toward the frozen online weights (hard or soft updates)
+                lo = torch.minimum(value, a[copy.removesuffix("_target")][key]) - 1e-6
+                hi = torch.maximum(value, a[copy.removesuffix("_target")][key]) + 1e-6
+                assert bool(((b[copy][key] >= lo) & (b[copy][key] <= hi)).all()), (copy, key)
+            else:  # stage 2 started from stage 1's extractor and left it untouched
+                assert torch.equal(b[copy][key], value), (copy, key)
+    assert online in ("policy", "q_net", "actor")
+    heads_a, heads_b = _head_tensors(first, algorithm), _head_tensors(second, algorithm)
+    assert any(not torch.equal(heads_a[k], heads_b[k]) for k in heads_a), "stage 2 trained nothing"
+    state = json.loads((folder / "state.json").read_text())
+    assert state["done"] == [0, 1]
+    rows = (folder / "eval.csv").read_text().splitlines()
+    assert rows[0].startswith("algorithm,stage,permutation,timesteps")
+    assert {line.split(",")[2] for line in rows[1:]} == {"perm1", "perm2"}
+    for metric in ("success_rate", "collision_rate", "mean_path_length", "spl"):
+        assert (folder / "plots" / f"{algorithm}_{metric}.png").stat().st_size > 1000
+    config = json.loads((tmp_path / "run" / "config.json").read_text())
+    assert config["presets"][algorithm]["hyperparameters"]["batch_size"] in (32, 64)
+    assert "run_curriculum.py" in (tmp_path / "run" / "command.txt").read_text()
+
+
+def test_without_freezing_stage_two_keeps_training_the_extractor(tmp_path):
+    result = _run(tmp_path, "dqn")
+    assert result.returncode == 0, result.stderr[-3000:]
+    folder = tmp_path / "run" / "dqn"
+    a = _extractor_tensors(folder / "stage1_perm1" / "final_model.zip", "dqn")["q_net"]
+    b = _extractor_tensors(folder / "stage2_perm2" / "final_model.zip", "dqn")["q_net"]
+    assert any(not torch.equal(a[k], b[k]) for k in a)
+
+
+def test_resume_after_kill_does_not_redo_finished_stages(tmp_path):
+    run_dir = tmp_path / "run"
+    cmd = [sys.executable, str(SCRIPT), "--algo", "ppo", "--stages", "perm1,perm2", "--steps-per-stage", "2000",
+           "--eval-freq", "500", "--eval-episodes", "2", "--checkpoint-freq", "128", "--no-progress", "--no-video",
+           "--run-dir", str(run_dir), *TINY["ppo"]]
+    proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    state_file = run_dir / "ppo" / "state.json"
+    deadline = time.time() + 300
+    killed = False
+    while time.time() < deadline and proc.poll() is None:
+        if state_file.exists():
+            state = json.loads(state_file.read_text())
+            if state["done"] == [0] and (run_dir / "ppo" / "checkpoints" / "last.zip").exists() \
+                    and state["current"] == 1:
+                time.sleep(3)  # let it checkpoint inside stage 2
+                os.kill(proc.pid, signal.SIGKILL)
+                killed = True
+                break
+        time.sleep(0.2)
+    proc.wait(timeout=60)
+    assert killed, "the run ended before it could be interrupted"
+    stage1 = run_dir / "ppo" / "stage1_perm1" / "final_model.zip"
+    stamp = stage1.stat().st_mtime_ns
+    rows_before = [r for r in (run_dir / "ppo" / "eval.csv").read_text().splitlines()[1:] if r.split(",")[1] == "1"]
+    resumed = subprocess.run([sys.executable, str(SCRIPT), "--resume", str(run_dir), "--no-progress", "--no-video"],
+                             cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert resumed.returncode == 0, resumed.stderr[-3000:]
+    assert stage1.stat().st_mtime_ns == stamp  # stage 1 was not trained again
+    rows_after = [r for r in (run_dir / "ppo" / "eval.csv").read_text().splitlines()[1:] if r.split(",")[1] == "1"]
+    assert rows_after == rows_before
+    assert json.loads(state_file.read_text())["done"] == [0, 1]
+    model = ALGORITHM_CLASSES["ppo"].load(run_dir / "ppo" / "stage2_perm2" / "final_model.zip", device="cpu")
+    assert model.num_timesteps >= 4000  # both stages' budgets, counted across the interruption
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["--algo", "sac"], "--algo 'sac' is invalid: choose from ppo, dqn, ddpg or 'all'"),
+    (["--stages", "perm1,perm7"], "stage='perm7' is invalid: must be one of perm1"),
+    (["--set", "hyperparameters.lerning_rate=1"], "key 'lerning_rate' is invalid: valid keys are"),
+    (["--set", "dqn.action_mode=continuous", "--algo", "dqn"], "action_mode='continuous' does not fit dqn"),
+    (["--set", "ddpg.action_mode=discrete", "--algo", "ddpg"], "action_mode='discrete' does not fit ddpg"),
+    (["--set", "reward=sac"], "reward='sac' is invalid: must be one of dqn, ddpg, ppo"),
+    (["--set", "n_envs=0"], "n_envs=0 is invalid"),
+    (["--set", "learning_rate"], "use KEY=VALUE"),
+    (["--steps-per-stage", "0"], "steps_per_stage=0 is invalid"),
+    (["--start-stage", "9"], "start_stage=9 is invalid: must be in 1..6"),
+    (["--advance-threshold", "1.5"], "advance_threshold=1.5 is invalid"),
+])
+def test_cli_errors_name_the_valid_values(argv, message, capsys):
+    sys.path.insert(0, str(SCRIPT.parent))
+    try:
+        import run_curriculum
+    finally:
+        sys.path.pop(0)
+    with pytest.raises(SystemExit) as exit_info:
+        run_curriculum.main(argv + ["--no-progress"])
+    assert exit_info.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_presets_hold_table_two():
+    ppo, dqn, ddpg = (load_preset(a) for a in ("ppo", "dqn", "ddpg"))
+    assert {k: ppo["hyperparameters"][k] for k in ("learning_rate", "batch_size", "n_steps", "gamma", "ent_coef",
+                                                   "n_epochs")} == dict(learning_rate=3e-5, batch_size=1024,
+                                                                        n_steps=2048, gamma=0.995, ent_coef=0.01,
+                                                                        n_epochs=10)
+    assert ppo["n_envs"] * ppo["hyperparameters"]["n_steps"] == 8192 and ppo["vec_normalize"]
+    h = dqn["hyperparameters"]
+    assert (h["learning_rate"], h["batch_size"], h["buffer_size"], h["gamma"], h["target_update_interval"],
+            h["train_freq"], h["gradient_steps"], h["exploration_initial_eps"], h["exploration_final_eps"]) == \
+        (1e-4, 256, 100_000, 0.995, 250, 4, 1, 1.0, 0.15)
+    h = ddpg["hyperparameters"]
+    assert (h["learning_rate"], h["critic_learning_rate"], h["batch_size"], h["buffer_size"], h["tau"],
+            h["train_freq"], h["gradient_steps"], h["weight_decay"]) == (1e-4, 2e-5, 256, 25_000, 0.001, 200, 3, 1e-4)
+    assert ddpg["ou_sigma"] == 0.2 and ddpg["action_mode"] == "continuous" and dqn["action_mode"] == "discrete"
+    assert (ppo["reward"], dqn["reward"], ddpg["reward"]) == ("ppo", "dqn", "ddpg")
+
+
+def test_preset_overrides():
+    changed = merge(load_preset("ppo"), parse_assignment("hyperparameters.gamma=0.9"))
+    assert changed["hyperparameters"]["gamma"] == 0.9
+    with pytest.raises(ConfigError, match="hyperparameters.gamma='x' is invalid: must be a number"):
+        merge(load_preset("ppo"), {"hyperparameters": {"gamma": "x"}})
