@@ -6,11 +6,11 @@ tunnels).
 """
 from __future__ import annotations
 
-import os
+from . import gl
 
-# Offscreen rendering works without a display or GPU through EGL (Mesa); MuJoCo reads this variable
-# when it is first imported, so it is set here, before any import of mujoco, unless the user chose one.
-os.environ.setdefault("MUJOCO_GL", "egl")
+# Offscreen rendering works without a display or GPU through EGL (Mesa); MuJoCo reads MUJOCO_GL when it
+# is first imported, so it is settled here, before any other import of mujoco (see gl.prepare).
+gl.prepare()
 
 import gymnasium as gym  # noqa: E402
 

@@ -1,0 +1,41 @@
+"""Forward+backward time of candidate Conv3d extractors on a 1024-sample batch (PPO's minibatch).
+
+    python benchmarks/bench_extractor.py
+
+The chosen design is the first row; the others are the alternatives measured to choose it.
+"""
+from __future__ import annotations
+
+import torch
+from common import median_ms, report
+from torch import nn
+
+from uav_mujoco.agents.allocator import tune_malloc
+
+C, R = nn.Conv3d, nn.ReLU
+CANDIDATES = {
+    "patch k3 s3 16 -> k3 s2 32 (default)": [C(1, 16, 3, 3, 0), R(), C(16, 32, 3, 2, 1), R()],
+    "k3 s2 8 -> k3 s2 16": [C(1, 8, 3, 2, 1), R(), C(8, 16, 3, 2, 1), R()],
+    "k3 s1 16 -> k3 s2 32 -> k3 s2 32 (naive)": [C(1, 16, 3, 1, 1), R(), C(16, 32, 3, 2, 1), R(),
+                                                 C(32, 32, 3, 2, 1), R()],
+}
+
+
+def main() -> None:
+    tune_malloc()
+    torch.set_num_threads(2)
+    batch = torch.randint(0, 2, (1024, 1, 15, 15, 15)).float()
+    rows = {}
+    for name, layers in CANDIDATES.items():
+        net = nn.Sequential(*layers, nn.Flatten(), nn.LazyLinear(128), nn.ReLU())
+        net(batch[:1])
+
+        def step() -> None:
+            net.zero_grad()
+            net(batch).sum().backward()
+        rows[name] = median_ms(step, 5, warmup=1)
+    report("extractor forward+backward, batch 1024", rows)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,38 @@
+"""Scene build + compile time per kind, and the cost of advancing the movers.
+
+    python benchmarks/bench_scene.py [--repeats 30]
+
+Each figure is the median over fresh seeds; 'compile only' times spec.compile() of an already built
+spec, the reference MuJoCo cost inside a build.
+"""
+from __future__ import annotations
+
+import argparse
+import itertools
+
+import numpy as np
+from common import median_ms, report
+
+from uav_mujoco.scene import build_scene
+from uav_mujoco.scene_config import SceneConfig
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__)
+    p.add_argument("--repeats", type=int, default=30)
+    args = p.parse_args()
+    rows = {}
+    for kind, movers in (("empty", 0), ("static", 0), ("static", 10), ("complex", 10)):
+        config = SceneConfig(kind=kind, n_movers=movers)
+        seeds = itertools.count()
+        rows[f"build {kind}, {movers} movers"] = median_ms(
+            lambda: build_scene(config, np.random.default_rng(next(seeds))), args.repeats)
+    scene = build_scene(SceneConfig(kind="complex", n_movers=10), np.random.default_rng(0))
+    rows["compile only, complex"] = median_ms(scene.spec.compile, args.repeats)
+    movers = scene.movers
+    rows["advance 10 movers (one control step)"] = median_ms(lambda: movers.advance(0.2), 2000)
+    report("scene", rows)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,26 @@
+"""Timing helpers for the benchmark scripts: medians over repeats, printed as a table and JSON."""
+from __future__ import annotations
+
+import json
+import statistics
+import time
+from typing import Callable
+
+
+def median_ms(fn: Callable[[], object], repeats: int, warmup: int = 3) -> float:
+    for _ in range(warmup):
+        fn()
+    samples = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        samples.append(time.perf_counter() - t)
+    return 1000.0 * statistics.median(samples)
+
+
+def report(title: str, rows: dict[str, float], unit: str = "ms") -> None:
+    print(f"## {title}")
+    width = max(len(k) for k in rows)
+    for key, value in rows.items():
+        print(f"{key:<{width}}  {value:10.3f} {unit}")
+    print(json.dumps({"benchmark": title, "unit": unit, "results": {k: round(v, 4) for k, v in rows.items()}}))

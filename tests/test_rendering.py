@@ -1,0 +1,146 @@
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import imageio.v2 as imageio
+import mujoco
+import numpy as np
+import pytest
+
+import uav_mujoco
+from uav_mujoco.policies import AStarFollower
+from uav_mujoco.recording import Overlays, RolloutRenderer, contact_sheet, play_episode, write_video
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _project(model, data, camera: str, point, width: int, height: int):
+    """Pixel (column, row) of a world point in a named camera (MuJoCo cameras look along -z)."""
+    cam = model.camera(camera).id
+    rot = data.cam_xmat[cam].reshape(3, 3)
+    local = rot.T @ (np.asarray(point) - data.cam_xpos[cam])
+    f = 0.5 * height / np.tan(np.deg2rad(model.cam_fovy[cam]) / 2)
+    return int(round(width / 2 + f * local[0] / -local[2])), int(round(height / 2 - f * local[1] / -local[2]))
+
+
+def _patch(frame, col, row, r=4):
+    return frame[max(row - r, 0):row + r + 1, max(col - r, 0):col + r + 1].astype(int)
+
+
+def test_frames_show_the_uav_and_the_goal_where_they_project():
+    env = gym.make(uav_mujoco.ENV_IDS["perm2"])
+    env.reset(seed=2)
+    core = env.unwrapped
+    with RolloutRenderer(env, 640, 480, "overview", Overlays(False, False, False)) as r:
+        frame = r.frame()
+        assert frame.mean() > 20 and frame.std() > 10  # not black, not flat
+        model, data = core.scene.model, core.data
+        for point, probe in ((core.episode.start, "uav"), (core.episode.goal, "goal")):
+            col, row = _project(model, data, "overview", point, 640, 480)
+            assert 0 <= col < 640 and 0 <= row < 480
+            with_it = _patch(frame, col, row)
+            # move the object away and render again: the pixels at its projection must change
+            if probe == "uav":
+                data.qpos[core.scene.uav_qpos] = [0, 0, -50]
+            else:
+                data.mocap_pos[core.scene.goal_mocap] = [0, 0, -50]
+            mujoco.mj_forward(model, data)
+            without = _patch(r.frame(), col, row)
+            assert np.abs(with_it - without).sum() > 2000, probe
+            colour = with_it.reshape(-1, 3).mean(axis=0)
+            if probe == "uav":
+                assert colour[2] > colour[0]  # the UAV is blue
+            else:
+                assert colour[0] > colour[2]  # the goal marker is red
+
+
+def test_overlays_add_the_expected_geoms():
+    env = gym.make(uav_mujoco.ENV_IDS["perm4"])
+    env.reset(seed=4)
+    core = env.unwrapped
+    with RolloutRenderer(env, 320, 240, "chase", Overlays(goal=True, trail=False, voxels=True, astar=True)) as r:
+        r.frame()
+        centres, _ = r.voxel_cells()
+        segments = len(core.episode.path) - 1
+        assert r.added_geoms == len(centres) + segments + 1
+        assert len(centres) > 0
+    with RolloutRenderer(env, 320, 240, "chase", Overlays(goal=False, trail=True, voxels=False)) as r:
+        r.frame()
+        assert r.added_geoms == 0  # one trail point: no segment yet
+        env.step(uav_mujoco.actions.direction_index((0, 0, 1)))
+        env.step(uav_mujoco.actions.direction_index((1, 0, 0)))
+        r.frame()
+        r.frame()
+        assert r.added_geoms == 1
+
+
+def test_video_reads_back_with_the_expected_frame_count(tmp_path):
+    env = gym.make(uav_mujoco.ENV_IDS["perm1"])
+    follower = AStarFollower(env)
+    with RolloutRenderer(env, 320, 240, "chase") as r:
+        frames, info = play_episode(env, follower, r, seed=1, on_start=follower.reset)
+    assert info["is_success"]
+    path = write_video(frames, tmp_path / "ep.mp4", fps=5)
+    reader = imageio.get_reader(path)
+    assert reader.count_frames() == len(frames)
+    assert reader.get_data(0).shape == (240, 320, 3)
+    gif = write_video(frames, tmp_path / "ep.gif", fps=5)
+    assert len(imageio.mimread(gif)) == len(frames)
+    sheet = contact_sheet(frames, tmp_path / "sheet.png")
+    assert imageio.imread(sheet).shape[2] == 3
+
+
+def test_record_cli_writes_videos_and_a_sheet(tmp_path):
+    result = subprocess.run([sys.executable, str(ROOT / "training" / "record.py"), "--policy", "astar",
+                             "--permutation", "perm2", "--episodes", "1", "--width", "320", "--height", "240",
+                             "--out-dir", str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert (tmp_path / "astar_perm2_ep0.mp4").stat().st_size > 1000
+    assert (tmp_path / "astar_perm2_sheet.png").exists()
+
+
+@pytest.mark.parametrize("backend", ["bogus", "osmesa-missing"])
+def test_missing_gl_gives_a_clear_error_and_simulation_still_works(tmp_path, backend):
+    env = dict(os.environ)
+    if backend == "bogus":
+        env["MUJOCO_GL"] = "bogus"
+    else:  # simulate a GL library that cannot be loaded: point PyOpenGL at a platform that is absent
+        env["MUJOCO_GL"] = "osmesa"
+        env["PYOPENGL_OSMESA_LIBRARY_PATH"] = "/nonexistent/libOSMesa.so"
+        env["LD_LIBRARY_PATH"] = str(tmp_path)
+    code = (
+        "import uav_mujoco, gymnasium as gym\n"
+        "from uav_mujoco.gl import RenderingUnavailable\n"
+        "env = gym.make('uav_mujoco/Perm1-v0', render_mode='rgb_array')\n"
+        "env.reset(seed=0); env.step(0)\n"
+        "try:\n"
+        "    env.render()\n"
+        "except RenderingUnavailable as e:\n"
+        "    print('CLEAR', e)\n"
+    )
+    result = subprocess.run([sys.executable, "-W", "ignore", "-c", code], env=env, capture_output=True, text=True,
+                            timeout=120)
+    if backend != "bogus" and "CLEAR" not in result.stdout and result.returncode == 0:
+        pytest.skip("an OSMesa library is installed on this machine: nothing to simulate")
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "CLEAR" in result.stdout
+    assert "MUJOCO_GL=egl" in result.stdout and "MUJOCO_GL=osmesa" in result.stdout
+
+
+def test_record_cli_without_gl_exits_with_the_clear_error(tmp_path):
+    env = dict(os.environ, MUJOCO_GL="bogus")
+    result = subprocess.run([sys.executable, "-W", "ignore", str(ROOT / "training" / "record.py"), "--policy",
+                             "random", "--permutation", "perm1", "--episodes", "1", "--out-dir", str(tmp_path)],
+                            env=env, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 2
+    assert "MUJOCO_GL=egl" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_curriculum_video_is_skipped_when_rendering_is_unavailable(monkeypatch, tmp_path):
+    from uav_mujoco import gl, recording
+    monkeypatch.setattr(gl, "_failure", ("bogus", RuntimeError("simulated")))
+    preset = {"reward": "ppo", "action_mode": "discrete"}
+    with pytest.warns(RuntimeWarning, match="no video recorded"):
+        assert recording.record_policy_video(lambda obs: 13, "perm1", preset, tmp_path / "v.mp4", seed=0) is None

@@ -1,0 +1,219 @@
+"""Offscreen rendering of rollouts: cameras, overlays drawn into the scene, mp4/gif videos, contact sheets.
+
+Rendering is apart from ``env.step``: a ``RolloutRenderer`` reads an env's state after each step. The
+overlays are extra geoms added to the renderer's scene after ``update_scene``: the goal marker (a ring
+around the scene's goal sphere), the flown trail, the UAV's current local voxel map (translucent cubes,
+static voxels grey-blue and mover voxels orange; voxels outside the arena are not drawn) and optionally
+the A* path.
+"""
+from __future__ import annotations
+
+import io
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Iterable
+
+import imageio.v2 as imageio
+import mujoco
+import numpy as np
+
+from .atomic import atomic_path, write_bytes_atomic
+from .gl import RenderingUnavailable, make_renderer
+
+CAMERAS = {"chase": "uav_chase", "overview": "overview", "fpv": "uav_fpv"}
+_STATIC_RGBA = np.array([0.35, 0.55, 0.95, 0.18], dtype=np.float32)
+_MOVER_RGBA = np.array([1.0, 0.55, 0.1, 0.45], dtype=np.float32)
+_TRAIL_RGBA = np.array([0.2, 0.9, 0.3, 0.9], dtype=np.float32)
+_PATH_RGBA = np.array([0.95, 0.9, 0.2, 0.8], dtype=np.float32)
+_GOAL_RGBA = np.array([1.0, 0.15, 0.15, 0.5], dtype=np.float32)
+_EYE = np.eye(3).ravel()
+
+
+@dataclass(frozen=True)
+class Overlays:
+    """Which overlays to draw."""
+
+    goal: bool = True
+    trail: bool = True
+    voxels: bool = True
+    astar: bool = False
+    max_voxels: int = 1500
+
+
+class RolloutRenderer:
+    """Renders an env's current state with overlays; one per env, closed with ``close()`` or ``with``."""
+
+    def __init__(self, env, width: int = 640, height: int = 480, camera: str = "chase",
+                 overlays: Overlays = Overlays()):
+        if camera not in CAMERAS:
+            raise ValueError(f"camera={camera!r} is invalid: must be one of {', '.join(CAMERAS)}")
+        self.env = env.unwrapped
+        self.width, self.height, self.camera, self.overlays = width, height, camera, overlays
+        self._renderer = None
+        self._model = None
+        self._trail: list[np.ndarray] = []
+        self.added_geoms = 0
+
+    def reset_trail(self) -> None:
+        self._trail = []
+
+    def frame(self) -> np.ndarray:
+        env = self.env
+        if env.data is None:
+            raise RuntimeError("render after env.reset(): the env has no state yet")
+        if self._renderer is None or self._model is not env.scene.model:
+            self.close()
+            self._renderer = make_renderer(env.scene.model, self.height, self.width, max_geom=12000)
+            self._model = env.scene.model
+            self._trail = []
+        position = env.data.qpos[env.scene.uav_qpos].copy()
+        if not self._trail or np.linalg.norm(position - self._trail[-1]) > 1e-3:
+            self._trail.append(position)
+        r = self._renderer
+        r.update_scene(env.data, camera=CAMERAS[self.camera])
+        r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+        before = r.scene.ngeom
+        self._draw(r.scene)
+        self.added_geoms = r.scene.ngeom - before
+        return r.render().copy()
+
+    # -- overlays ------------------------------------------------------------------------------------
+    def _draw(self, scene: mujoco.MjvScene) -> None:
+        env, o = self.env, self.overlays
+        if o.voxels:
+            self._draw_voxels(scene)
+        if o.astar and env.episode is not None:
+            points = env.scene.grid.centre_of(np.asarray(env.episode.path))
+            self._draw_polyline(scene, points, 0.025, _PATH_RGBA)
+        if o.trail and len(self._trail) > 1:
+            self._draw_polyline(scene, np.asarray(self._trail), 0.03, _TRAIL_RGBA)
+        if o.goal and env.episode is not None:
+            self._add(scene, mujoco.mjtGeom.mjGEOM_SPHERE, [env.config.goal_epsilon, 0, 0], env.episode.goal,
+                      _EYE, _GOAL_RGBA)
+
+    def voxel_cells(self) -> tuple[np.ndarray, np.ndarray]:
+        """World centres of the local map's occupied voxels inside the arena, and whether each is a mover."""
+        env = self.env
+        sensor, scene = env.sensor, env.scene
+        first = sensor.window_origin_index(env.data.xpos[scene.uav_body])
+        local = sensor.observe(env.data)
+        channels = env.config.map.channels
+        occupied = local[channels.index("occupancy")] if "occupancy" in channels else local[0]
+        movers = sensor._movers_in_window(env.data, first)
+        idx = np.argwhere(occupied)
+        world = idx + first
+        inside = scene.grid.contains_index(world)
+        idx, world = idx[inside], world[inside]
+        is_mover = movers[idx[:, 0], idx[:, 1], idx[:, 2]].astype(bool) if movers is not None else \
+            np.zeros(len(idx), dtype=bool)
+        return scene.grid.centre_of(world), is_mover
+
+    def _draw_voxels(self, scene: mujoco.MjvScene) -> None:
+        centres, is_mover = self.voxel_cells()
+        half = 0.5 * self.env.scene.grid.voxel * 0.96
+        size = np.array([half, half, half])
+        for centre, mover in list(zip(centres, is_mover))[: self.overlays.max_voxels]:
+            self._add(scene, mujoco.mjtGeom.mjGEOM_BOX, size, centre, _EYE, _MOVER_RGBA if mover else _STATIC_RGBA)
+
+    def _draw_polyline(self, scene: mujoco.MjvScene, points: np.ndarray, width: float, rgba) -> None:
+        for a, b in zip(points[:-1], points[1:]):
+            if scene.ngeom >= scene.maxgeom or np.linalg.norm(b - a) < 1e-6:
+                continue
+            geom = scene.geoms[scene.ngeom]
+            mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), _EYE, rgba)
+            mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, width, a, b)
+            scene.ngeom += 1
+
+    @staticmethod
+    def _add(scene: mujoco.MjvScene, kind, size, pos, mat, rgba) -> None:
+        if scene.ngeom >= scene.maxgeom:
+            return
+        mujoco.mjv_initGeom(scene.geoms[scene.ngeom], kind, np.asarray(size, float), np.asarray(pos, float),
+                            np.asarray(mat, float), np.asarray(rgba, np.float32))
+        scene.ngeom += 1
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+            self._model = None
+
+    def __enter__(self) -> "RolloutRenderer":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def play_episode(env, policy: Callable, renderer: RolloutRenderer, seed: int,
+                 on_start: Callable[[], None] | None = None) -> tuple[list[np.ndarray], dict]:
+    """Frames of one episode (the first after reset) and its final info."""
+    obs, info = env.reset(seed=seed)
+    if on_start is not None:
+        on_start()
+    renderer.reset_trail()
+    frames = [renderer.frame()]
+    done = False
+    while not done:
+        obs, _, terminated, truncated, info = env.step(policy(obs))
+        frames.append(renderer.frame())
+        done = terminated or truncated
+    return frames, info
+
+
+def write_video(frames: Iterable[np.ndarray], path: str | Path, fps: int) -> Path:
+    """mp4 (libx264) or gif by the suffix of ``path``, written atomically."""
+    path = Path(path)
+    frames = list(frames)
+    with atomic_path(path) as tmp:
+        if path.suffix == ".gif":
+            imageio.mimsave(tmp, frames, format="GIF", duration=1000 / fps, loop=0)
+        else:
+            imageio.mimsave(tmp, frames, format="FFMPEG", fps=fps, codec="libx264", quality=7,
+                            macro_block_size=8, ffmpeg_log_level="error")
+    return path
+
+
+def contact_sheet(frames: list[np.ndarray], path: str | Path, columns: int = 4, thumb_width: int = 320) -> Path:
+    """A grid of evenly spaced frames, downscaled, as a PNG."""
+    columns = max(1, min(columns, len(frames)))
+    picks = np.linspace(0, len(frames) - 1, num=min(len(frames), columns * 2)).round().astype(int)
+    step = max(1, frames[0].shape[1] // thumb_width)
+    thumbs = [frames[i][::step, ::step] for i in picks]
+    rows = math.ceil(len(thumbs) / columns)
+    h, w, _ = thumbs[0].shape
+    sheet = np.full((rows * h, columns * w, 3), 255, dtype=np.uint8)
+    for n, thumb in enumerate(thumbs):
+        r, c = divmod(n, columns)
+        sheet[r * h:(r + 1) * h, c * w:(c + 1) * w] = thumb
+    buf = io.BytesIO()
+    imageio.imwrite(buf, sheet, format="PNG")
+    write_bytes_atomic(path, buf.getvalue())
+    return Path(path)
+
+
+def record_policy_video(policy: Callable, permutation: str, preset: dict, path: str | Path, seed: int,
+                        episodes: int = 1, camera: str = "chase") -> Path | None:
+    """A short video of ``policy`` at the end of a training stage; returns None (with a warning) when
+    rendering is unavailable, so that training never fails because of it."""
+    import warnings
+
+    import gymnasium as gym
+
+    from .env_config import permutation_config
+    from .nav_env import UavNavEnv
+
+    config = permutation_config(permutation, reward=preset["reward"], action_mode=preset["action_mode"])
+    env = gym.wrappers.TimeLimit(UavNavEnv(config), config.max_episode_steps)
+    try:
+        with RolloutRenderer(env, 480, 360, camera) as renderer:
+            frames = []
+            for i in range(episodes):
+                frames += play_episode(env, policy, renderer, seed + i)[0]
+        return write_video(frames, path, fps=int(round(1 / config.control_period)))
+    except RenderingUnavailable as error:
+        warnings.warn(f"no video recorded: {error}", RuntimeWarning, stacklevel=2)
+        return None
+    finally:
+        env.close()
