@@ -6,11 +6,10 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 
-import uav_mujoco
 from uav_mujoco import ENV_IDS, PERMUTATIONS, UavNavEnv
 from uav_mujoco.actions import DIRECTIONS, HOVER, direction_index
 from uav_mujoco.errors import ConfigError
-from uav_mujoco.policies import AStarFollower
+from uav_mujoco.policies import AStarFollower, fly_episode
 from uav_mujoco.rewards import REWARD_PRESETS, TERMS
 from uav_mujoco.scene_config import SceneConfig
 
@@ -178,12 +177,7 @@ def test_following_the_astar_path_reaches_the_goal(name, mode):
     env = gym.make(ENV_IDS[name], action_mode=mode)
     policy = AStarFollower(env)
     for seed in range(20):
-        obs, info = env.reset(seed=seed)
-        policy.reset()
-        done = False
-        while not done:
-            obs, _, terminated, truncated, info = env.step(policy(obs))
-            done = terminated or truncated
+        info, _ = fly_episode(env, policy, seed, policy.reset)
         assert info["is_success"], (seed, info)
         assert info["reward_goal"] == env.unwrapped.config.reward.goal
         assert info["path_length"] == pytest.approx(info["optimal_path_length"], rel=0.1)
@@ -194,12 +188,7 @@ def test_static_permutations_with_movers_are_flown_by_the_planner_mostly():
     policy = AStarFollower(env)
     outcomes = []
     for seed in range(20):
-        obs, _ = env.reset(seed=seed)
-        policy.reset()
-        done = False
-        while not done:
-            obs, _, terminated, truncated, info = env.step(policy(obs))
-            done = terminated or truncated
+        info, _ = fly_episode(env, policy, seed, policy.reset)
         outcomes.append(info["collision"] if not info["is_success"] else "success")
     assert outcomes.count("static") == 0  # the planner's path never meets a static obstacle
     assert outcomes.count("success") >= 12

@@ -1,5 +1,4 @@
 import filecmp
-from pathlib import Path
 
 import mujoco
 import numpy as np

@@ -6,6 +6,20 @@ import numpy as np
 from .actions import direction_index
 
 
+def fly_episode(env, policy, seed: int | None = None, on_start=None) -> tuple[dict, float]:
+    """Run one episode of ``policy(obs) -> action`` from ``env.reset(seed=seed)``; returns the last info
+    and the return. ``on_start`` runs after the reset (an A* follower's ``reset``)."""
+    obs, info = env.reset(seed=seed)
+    if on_start is not None:
+        on_start()
+    total, done = 0.0, False
+    while not done:
+        obs, reward, terminated, truncated, info = env.step(policy(obs))
+        total += float(reward)
+        done = terminated or truncated
+    return info, total
+
+
 class AStarFollower:
     """Flies the episode's A* voxel path.
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
-from .errors import (check_choice, check_int_range, check_non_negative, check_positive,
+from .errors import (check_choice, check_int_range, check_positive,
                      check_range_pair, check_vector, fail)
 
 SCENE_KINDS = ("empty", "static", "complex")

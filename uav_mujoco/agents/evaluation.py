@@ -11,6 +11,8 @@ from typing import Callable
 import gymnasium as gym
 import numpy as np
 
+from ..policies import fly_episode
+
 EVAL_SEED_BASE = 1_000_000
 """Evaluation episodes use seeds EVAL_SEED_BASE + i, never used for training (training seeds are small)."""
 
@@ -40,14 +42,7 @@ def evaluate(policy: Callable[[dict], np.ndarray], env: gym.Env, episodes: int,
     """Run ``episodes`` episodes of ``policy(obs) -> action`` on ``env`` (a TimeLimit-wrapped UavNavEnv)."""
     outcomes, flown, optimal, returns = [], [], [], []
     for i in range(episodes):
-        obs, info = env.reset(seed=seed_base + i)
-        if on_episode_start is not None:
-            on_episode_start()
-        total, done = 0.0, False
-        while not done:
-            obs, reward, terminated, truncated, info = env.step(policy(obs))
-            total += float(reward)
-            done = terminated or truncated
+        info, total = fly_episode(env, policy, seed_base + i, on_episode_start)
         outcomes.append("success" if info["is_success"] else info["collision"] if info["collision"] != "none"
                         else "timeout")
         flown.append(info["path_length"])
