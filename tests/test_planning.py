@@ -67,3 +67,16 @@ def test_connectivity_and_erosion():
     assert largest_component(free).sum() == 3 * 6 * 3
     eroded = erode(np.ones((5, 5, 5), dtype=bool), 1)
     assert eroded.sum() == 27 and eroded[2, 2, 2]
+
+
+def test_separable_erosion_equals_the_26_neighbour_definition(rng):
+    free = rng.random((12, 10, 6)) > 0.1
+    for cells in (1, 2):
+        expected = free.copy()
+        for _ in range(cells):
+            padded = np.pad(expected, 1)
+            step = expected.copy()
+            for o in OFFSETS:
+                step &= padded[1 + o[0]:13 + o[0], 1 + o[1]:11 + o[1], 1 + o[2]:7 + o[2]]
+            expected = step
+        assert (erode(free, cells) == expected).all()

@@ -144,3 +144,17 @@ def test_curriculum_video_is_skipped_when_rendering_is_unavailable(monkeypatch, 
     preset = {"reward": "ppo", "action_mode": "discrete"}
     with pytest.warns(RuntimeWarning, match="no video recorded"):
         assert recording.record_policy_video(lambda obs: 13, "perm1", preset, tmp_path / "v.mp4", seed=0) is None
+
+
+def test_gymnasium_record_video_wrapper_works(tmp_path):
+    pytest.importorskip("moviepy")
+    env = gym.make(uav_mujoco.ENV_IDS["perm1"], render_mode="rgb_array", render_width=320, render_height=240)
+    env = gym.wrappers.RecordVideo(env, str(tmp_path / "videos"), episode_trigger=lambda i: True, disable_logger=True)
+    env.reset(seed=0)
+    for _ in range(15):
+        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        if terminated or truncated:
+            break
+    env.close()
+    videos = list((tmp_path / "videos").glob("*.mp4"))
+    assert videos and videos[0].stat().st_size > 1000

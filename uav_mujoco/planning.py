@@ -36,15 +36,19 @@ def _shift(a: np.ndarray, offset) -> np.ndarray:
 
 
 def allowed_moves(free: np.ndarray) -> np.ndarray:
-    """(26, nx, ny, nz) bool: the move OFFSETS[d] from each voxel is allowed (no corner cutting)."""
+    """(26, nx, ny, nz) bool: the move OFFSETS[d] from each voxel is allowed (no corner cutting).
+
+    The voxels a move's bounding box adds to its start are the moves along every non-empty subset of
+    its axes, themselves among the 26 offsets: each shifted grid is computed once and shared."""
+    index = {tuple(o): d for d, o in enumerate(OFFSETS.tolist())}
+    shifted = [_shift(free, o) for o in OFFSETS]
     allowed = np.empty((len(OFFSETS),) + free.shape, dtype=bool)
-    for d, offset in enumerate(OFFSETS):
-        ok = free.copy()
+    for d, offset in enumerate(OFFSETS.tolist()):
+        ok = free & shifted[d]
         nonzero = [a for a in range(3) if offset[a] != 0]
-        for r in range(1, len(nonzero) + 1):
+        for r in range(1, len(nonzero)):
             for axes in itertools.combinations(nonzero, r):
-                sub = [offset[a] if a in axes else 0 for a in range(3)]
-                ok &= _shift(free, sub)
+                ok &= shifted[index[tuple(offset[a] if a in axes else 0 for a in range(3))]]
         allowed[d] = ok
     return allowed
 
@@ -88,13 +92,15 @@ def largest_component(free: np.ndarray) -> np.ndarray:
 
 
 def erode(free: np.ndarray, cells: int) -> np.ndarray:
-    """Free voxels whose (2*cells+1)^3 neighbourhood is free (outside the grid counts as occupied)."""
+    """Free voxels whose (2*cells+1)^3 neighbourhood is free (outside the grid counts as occupied).
+
+    A box minimum filter is separable: it is applied one axis at a time."""
     out = free.copy()
     for _ in range(cells):
-        step = out.copy()
-        for o in OFFSETS:
-            step &= _shift(out, o)
-        out = step
+        for axis in range(3):
+            up = [0, 0, 0]
+            up[axis] = 1
+            out = out & _shift(out, up) & _shift(out, [-u for u in up])
     return out
 
 
