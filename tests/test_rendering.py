@@ -63,9 +63,13 @@ def test_overlays_add_the_expected_geoms():
     with RolloutRenderer(env, 320, 240, "chase", Overlays(goal=True, trail=False, voxels=True, astar=True)) as r:
         r.frame()
         centres, _ = r.voxel_cells()
+        boxes = r.voxel_boxes()
         segments = len(core.episode.path) - 1
-        assert r.added_geoms == len(centres) + segments + 1
-        assert len(centres) > 0
+        assert r.added_geoms == len(boxes) + segments + 1
+        assert 0 < len(boxes) <= len(centres)
+        # the boxes cover exactly the occupied voxels: their voxel counts add up
+        voxel = core.scene.grid.voxel
+        assert sum(round(2 * half[2] / voxel + 0.04) for _, half, _ in boxes) == len(centres)
     with RolloutRenderer(env, 320, 240, "chase", Overlays(goal=False, trail=True, voxels=False)) as r:
         r.frame()
         assert r.added_geoms == 0  # one trail point: no segment yet

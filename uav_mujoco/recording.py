@@ -2,9 +2,9 @@
 
 Rendering is apart from ``env.step``: a ``RolloutRenderer`` reads an env's state after each step. The
 overlays are extra geoms added to the renderer's scene after ``update_scene``: the goal marker (a ring
-around the scene's goal sphere), the flown trail, the UAV's current local voxel map (translucent cubes,
-static voxels grey-blue and mover voxels orange; voxels outside the arena are not drawn) and optionally
-the A* path.
+around the scene's goal sphere), the flown trail, the UAV's current local voxel map (translucent boxes, one
+per vertical run of occupied voxels; static voxels blue, mover voxels orange; voxels outside the arena
+are not drawn) and optionally the A* path.
 """
 from __future__ import annotations
 
@@ -39,6 +39,7 @@ class Overlays:
     voxels: bool = True
     astar: bool = False
     max_voxels: int = 1500
+    """Most voxel boxes drawn per frame."""
 
 
 class RolloutRenderer:
@@ -109,12 +110,26 @@ class RolloutRenderer:
             np.zeros(len(idx), dtype=bool)
         return scene.grid.centre_of(world), is_mover
 
-    def _draw_voxels(self, scene: mujoco.MjvScene) -> None:
+    def voxel_boxes(self) -> list[tuple[np.ndarray, np.ndarray, bool]]:
+        """(centre, half-size, is_mover) of one box per vertical run of occupied voxels of one kind."""
         centres, is_mover = self.voxel_cells()
-        half = 0.5 * self.env.scene.grid.voxel * 0.96
-        size = np.array([half, half, half])
-        for centre, mover in list(zip(centres, is_mover))[: self.overlays.max_voxels]:
-            self._add(scene, mujoco.mjtGeom.mjGEOM_BOX, size, centre, _EYE, _MOVER_RGBA if mover else _STATIC_RGBA)
+        if not len(centres):
+            return []
+        v = self.env.scene.grid.voxel
+        order = np.lexsort((centres[:, 2], centres[:, 1], centres[:, 0], is_mover))
+        centres, is_mover = centres[order], is_mover[order]
+        breaks = np.flatnonzero(np.any(np.diff(centres[:, :2], axis=0) != 0, axis=1)
+                                | (np.diff(centres[:, 2]) > 1.5 * v) | (np.diff(is_mover.astype(int)) != 0)) + 1
+        boxes = []
+        for run in np.split(np.arange(len(centres)), breaks)[: self.overlays.max_voxels]:
+            lo, hi = centres[run[0]], centres[run[-1]]
+            half = np.array([0.48 * v, 0.48 * v, 0.5 * (hi[2] - lo[2]) + 0.48 * v])
+            boxes.append((0.5 * (lo + hi), half, bool(is_mover[run[0]])))
+        return boxes
+
+    def _draw_voxels(self, scene: mujoco.MjvScene) -> None:
+        for centre, half, mover in self.voxel_boxes():
+            self._add(scene, mujoco.mjtGeom.mjGEOM_BOX, half, centre, _EYE, _MOVER_RGBA if mover else _STATIC_RGBA)
 
     def _draw_polyline(self, scene: mujoco.MjvScene, points: np.ndarray, width: float, rgba) -> None:
         for a, b in zip(points[:-1], points[1:]):
