@@ -46,10 +46,10 @@ def test_extractor_shape_and_gradients_reach_every_layer(channels):
         assert p.grad is not None and p.grad.abs().sum() > 0, name
 
 
-def _run(tmp_path: Path, algorithm: str, *extra: str, run_dir: str = "run") -> subprocess.CompletedProcess:
+def _run(tmp_path: Path, algorithm: str, *extra: str, video: bool = False) -> subprocess.CompletedProcess:
     cmd = [sys.executable, str(SCRIPT), "--algo", algorithm, "--stages", "perm1,perm2", "--steps-per-stage", "300",
-           "--eval-freq", "150", "--eval-episodes", "2", "--checkpoint-freq", "100", "--no-progress", "--no-video",
-           "--run-dir", str(tmp_path / run_dir), *TINY[algorithm], *extra]
+           "--eval-freq", "150", "--eval-episodes", "2", "--checkpoint-freq", "100", "--no-progress",
+           "--run-dir", str(tmp_path / "run"), *TINY[algorithm], *extra] + ([] if video else ["--no-video"])
     return subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp_path)
 
 
@@ -65,9 +65,12 @@ def _head_tensors(path: Path, algorithm: str) -> dict[str, "torch.Tensor"]:
 
 @pytest.mark.parametrize("algorithm", ["ppo", "dqn", "ddpg"])
 def test_two_stages_transfer_weights_and_freeze_the_extractor(tmp_path, algorithm):
-    result = _run(tmp_path, algorithm, "--freeze-extractor")
+    result = _run(tmp_path, algorithm, "--freeze-extractor", video=algorithm == "ppo")
     assert result.returncode == 0, result.stderr[-3000:]
     folder = tmp_path / "run" / algorithm
+    if algorithm == "ppo":  # each stage ends with a short video of the policy
+        for stage in ("stage1_perm1", "stage2_perm2"):
+            assert (folder / stage / "rollout.mp4").stat().st_size > 1000
     first, second = folder / "stage1_perm1" / "final_model.zip", folder / "stage2_perm2" / "final_model.zip"
     a, b = _extractor_tensors(first, algorithm), _extractor_tensors(second, algorithm)
     online = next(iter(a))
@@ -116,9 +119,8 @@ def test_resume_after_kill_does_not_redo_finished_stages(tmp_path):
     while time.time() < deadline and proc.poll() is None:
         if state_file.exists():
             state = json.loads(state_file.read_text())
-            if state["done"] == [0] and (run_dir / "ppo" / "checkpoints" / "last.zip").exists() \
+            if state["done"] == [0] and (run_dir / "ppo" / "checkpoints" / "stage2_last.zip").exists() \
                     and state["current"] == 1:
-                time.sleep(3)  # let it checkpoint inside stage 2
                 os.kill(proc.pid, signal.SIGKILL)
                 killed = True
                 break

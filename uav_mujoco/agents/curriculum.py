@@ -6,7 +6,7 @@ Layout of a run folder::
     RUN/command.txt        the command line
     RUN/<algo>/state.json  progress: finished stages, where the current stage started
     RUN/<algo>/eval.csv    periodic deterministic evaluations on held-out seeds
-    RUN/<algo>/checkpoints/last.zip (+ vecnormalize.pkl)   the latest checkpoint, written atomically
+    RUN/<algo>/checkpoints/stage<k>_last.zip (+ _vecnormalize.pkl)   the stage's latest checkpoint
     RUN/<algo>/stage<k>_<perm>/best_model.zip, final_model.zip (+ vecnormalize.pkl)
     RUN/<algo>/logs/stage<k>_<perm>/   SB3 progress.csv and TensorBoard events
     RUN/<algo>/plots/<algo>_<metric>.png
@@ -154,7 +154,7 @@ class StageCallback(BaseCallback):
         steps = self.model.num_timesteps
         if steps - self._last_ckpt >= self.runner.config.checkpoint_freq:
             self._last_ckpt = steps
-            self.runner.checkpoint(self.model, self.training_env)
+            self.runner.checkpoint(self.model, self.training_env, self.stage)
         if steps - self._last_eval >= self.runner.config.eval_freq:
             self._last_eval = steps
             row = self.runner.evaluate(self.model, self.training_env, self.stage, self.permutation, self.stage_start)
@@ -202,8 +202,11 @@ class AlgorithmRun:
             _save_model(model, self.stage_dir(k) / "best_model.zip", venv)
         return row
 
-    def checkpoint(self, model, venv) -> None:
-        _save_model(model, self.folder / "checkpoints" / "last.zip", venv)
+    def checkpoint_path(self, k: int) -> Path:
+        return self.folder / "checkpoints" / f"stage{k + 1}_last.zip"
+
+    def checkpoint(self, model, venv, k: int) -> None:
+        _save_model(model, self.checkpoint_path(k), venv)
 
     # -- stages --------------------------------------------------------------------------------------
     def _load(self, path: Path, venv):
@@ -228,7 +231,7 @@ class AlgorithmRun:
     def _run_stage(self, k: int, first: int) -> None:
         cfg, perm = self.config, self.config.stages[k]
         venv = make_vec_env(perm, self.preset, cfg.seed + 7919 * k, cfg.n_envs, cfg.vec)
-        ckpt = self.folder / "checkpoints" / "last.zip"
+        ckpt = self.checkpoint_path(k)
         previous = [j for j in self.state["done"] if j < k]
         if self.state["current"] == k and ckpt.exists():
             model = self._load(ckpt, venv)  # resume inside this stage

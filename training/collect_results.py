@@ -1,0 +1,53 @@
+"""Copy the small, reviewable part of run folders (configs, evaluations, plots) into the repository.
+
+    python training/collect_results.py runs/A runs/B --out results/evidence
+
+Per run: config.json, command.txt, summary.json and, per algorithm, eval.csv and plots/*.png. Models,
+checkpoints and logs stay in the run folder. Also writes <out>/summary.md, a table of each stage's
+best and last evaluation.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import shutil
+from pathlib import Path
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("runs", nargs="+", type=Path)
+    p.add_argument("--out", type=Path, required=True)
+    args = p.parse_args()
+    lines = ["| run | algorithm | stage | steps | best success | last success | last collision (static/dynamic) "
+             "| last SPL | wall time (s) |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for run in args.runs:
+        if not (run / "config.json").exists():
+            p.error(f"{run} is not a run folder (no config.json)")
+        target = args.out / run.name
+        target.mkdir(parents=True, exist_ok=True)
+        for name in ("config.json", "command.txt", "summary.json"):
+            if (run / name).exists():
+                shutil.copy2(run / name, target / name)
+        for algo_dir in sorted(d for d in run.iterdir() if (d / "eval.csv").exists()):
+            dest = target / algo_dir.name
+            (dest / "plots").mkdir(parents=True, exist_ok=True)
+            shutil.copy2(algo_dir / "eval.csv", dest / "eval.csv")
+            for png in (algo_dir / "plots").glob("*.png"):
+                shutil.copy2(png, dest / "plots" / png.name)
+            rows = list(csv.DictReader((algo_dir / "eval.csv").open()))
+            for stage in dict.fromkeys(r["permutation"] for r in rows):
+                mine = [r for r in rows if r["permutation"] == stage]
+                last = mine[-1]
+                best = max(float(r["success_rate"]) for r in mine)
+                lines.append(f"| {run.name} | {algo_dir.name} | {stage} | {last['stage_timesteps']} | {best:.2f} | "
+                             f"{float(last['success_rate']):.2f} | {float(last['static_collision_rate']):.2f}/"
+                             f"{float(last['dynamic_collision_rate']):.2f} | {float(last['spl']):.2f} | "
+                             f"{last['wall_time']} |")
+    (args.out / "summary.md").write_text("\n".join(lines) + "\n")
+    print((args.out / "summary.md").read_text())
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
