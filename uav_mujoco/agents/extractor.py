@@ -2,8 +2,8 @@
 
 The voxel map (C, n, n, n) goes through a 3x3x3 "patch" convolution with stride 3 (15 -> 5 voxels per
 side: each 1.5 m block of the map becomes 16 learned features), a 3x3x3 stride-2 convolution (5 -> 3,
-32 channels) and a linear layer; the goal vector, divided by ``goal_scale`` metres, through a small MLP;
-the two are concatenated. On a CPU the cost of an update is set by the voxels times the channels of the
+32 channels) and a linear layer; the goal vector g through a two-layer MLP fed with g / ``goal_scale``,
+its direction g / |g| and its length |g| / ``goal_scale``; the two are concatenated. On a CPU the cost of an update is set by the voxels times the channels of the
 first layers, so the first layer does not overlap its windows: a forward and backward pass over a
 1024-sample batch took 41 ms here, against 106-153 ms for two stride-2 padded layers (8 and 16
 channels) and several times more for a stride-1 first layer (benchmarks/bench_extractor.py).
@@ -24,7 +24,7 @@ class VoxelExtractor(BaseFeaturesExtractor):
     """Dict(map=(C, n, n, n) uint8, goal=(3,)) -> features (map_features + goal_features,)."""
 
     def __init__(self, observation_space: gym.spaces.Dict, channels: tuple[int, int] = (16, 32),
-                 patch: int = 3, map_features: int = 128, goal_features: int = 32, goal_scale: float = 5.0):
+                 patch: int = 3, map_features: int = 128, goal_features: int = 64, goal_scale: float = 5.0):
         map_space = observation_space["map"]
         in_channels, n = map_space.shape[0], map_space.shape[1]
         super().__init__(observation_space, features_dim=map_features + goal_features)
@@ -36,10 +36,14 @@ class VoxelExtractor(BaseFeaturesExtractor):
             nn.Flatten(),
             nn.Linear(c2 * side ** 3, map_features), nn.ReLU(),
         )
-        self.goal_net = nn.Sequential(nn.Linear(observation_space["goal"].shape[0], goal_features), nn.ReLU())
+        # the goal enters as (g / scale, g / |g|, |g| / scale): the direction is what the action depends on
+        self.goal_net = nn.Sequential(nn.Linear(7, goal_features), nn.ReLU(),
+                                      nn.Linear(goal_features, goal_features), nn.ReLU())
         self.goal_scale = goal_scale
 
     def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
         voxels = observations["map"].float()
-        goal = observations["goal"].float() / self.goal_scale
-        return torch.cat([self.map_net(voxels), self.goal_net(goal)], dim=1)
+        goal = observations["goal"].float()
+        norm = goal.norm(dim=1, keepdim=True)
+        goal_in = torch.cat([goal / self.goal_scale, goal / norm.clamp_min(1e-6), norm / self.goal_scale], dim=1)
+        return torch.cat([self.map_net(voxels), self.goal_net(goal_in)], dim=1)
