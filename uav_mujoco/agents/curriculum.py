@@ -253,7 +253,9 @@ class AlgorithmRun:
         if remaining > 0 and not reached:
             model.learn(total_timesteps=remaining, reset_num_timesteps=False, callback=callback,
                         progress_bar=self.progress_bar, log_interval=1 if self.algorithm == "ppo" else 10)
-        self.evaluate(model, venv, k, perm, stage_start)
+        last = self.rows[-1] if self.rows else None
+        if last is None or int(last["stage"]) != k + 1 or int(last["timesteps"]) != model.num_timesteps:
+            self.evaluate(model, venv, k, perm, stage_start)  # the stage's closing evaluation
         _save_model(model, self.stage_dir(k) / "final_model.zip", venv)
         if cfg.record_video:
             self._record(model, venv, k, perm)
