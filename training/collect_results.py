@@ -2,7 +2,7 @@
 
     python training/collect_results.py runs/A runs/B --out results/evidence
 
-Per run: config.json, command.txt, summary.json and, per algorithm, eval.csv and plots/*.png. Models,
+Per run: config.json, command.txt, summary.json and, per algorithm, eval.csv and its plots. Models,
 checkpoints and logs stay in the run folder. Also writes <out>/summary.md, a table of each stage's
 best and last evaluation.
 """
@@ -12,6 +12,8 @@ import argparse
 import csv
 import shutil
 from pathlib import Path
+
+from uav_mujoco.agents.plots import plot_curves
 
 
 def main() -> int:
@@ -31,11 +33,10 @@ def main() -> int:
                 shutil.copy2(run / name, target / name)
         for algo_dir in sorted(d for d in run.iterdir() if (d / "eval.csv").exists()):
             dest = target / algo_dir.name
-            (dest / "plots").mkdir(parents=True, exist_ok=True)
+            dest.mkdir(parents=True, exist_ok=True)
             shutil.copy2(algo_dir / "eval.csv", dest / "eval.csv")
-            for png in (algo_dir / "plots").glob("*.png"):
-                shutil.copy2(png, dest / "plots" / png.name)
             rows = list(csv.DictReader((algo_dir / "eval.csv").open()))
+            plot_curves(rows, dest / "plots", algo_dir.name)  # from every row, also of an interrupted run
             for stage in dict.fromkeys(r["permutation"] for r in rows):
                 mine = [r for r in rows if r["permutation"] == stage]
                 last = mine[-1]
