@@ -69,7 +69,7 @@ def test_overlays_add_the_expected_geoms():
         assert 0 < len(boxes) <= len(centres)
         # the boxes cover exactly the occupied voxels: their voxel counts add up
         voxel = core.scene.grid.voxel
-        assert sum(round(2 * half[2] / voxel + 0.04) for _, half, _ in boxes) == len(centres)
+        assert sum(round(2 * half[2] / voxel + 0.2) for _, half, _ in boxes) == len(centres)
     with RolloutRenderer(env, 320, 240, "chase", Overlays(goal=False, trail=True, voxels=False)) as r:
         r.frame()
         assert r.added_geoms == 0  # one trail point: no segment yet

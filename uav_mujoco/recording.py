@@ -73,7 +73,9 @@ class RolloutRenderer:
             self._trail.append(position)
         r = self._renderer
         r.update_scene(env.data, camera=CAMERAS[self.camera])
-        r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+        # shadows cost about 5x on a software renderer; reflections and the skybox a little more
+        for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION, mujoco.mjtRndFlag.mjRND_SKYBOX):
+            r.scene.flags[flag] = 0
         before = r.scene.ngeom
         self._draw(r.scene)
         self.added_geoms = r.scene.ngeom - before
@@ -123,7 +125,7 @@ class RolloutRenderer:
         boxes = []
         for run in np.split(np.arange(len(centres)), breaks)[: self.overlays.max_voxels]:
             lo, hi = centres[run[0]], centres[run[-1]]
-            half = np.array([0.48 * v, 0.48 * v, 0.5 * (hi[2] - lo[2]) + 0.48 * v])
+            half = np.array([0.4 * v, 0.4 * v, 0.5 * (hi[2] - lo[2]) + 0.4 * v])
             boxes.append((0.5 * (lo + hi), half, bool(is_mover[run[0]])))
         return boxes
 
