@@ -103,7 +103,7 @@ class RolloutRenderer:
         local = sensor.observe(env.data)
         channels = env.config.map.channels
         occupied = local[channels.index("occupancy")] if "occupancy" in channels else local[0]
-        movers = sensor._movers_in_window(env.data, first)
+        movers = sensor.movers_in_window(env.data, first)
         idx = np.argwhere(occupied)
         world = idx + first
         inside = scene.grid.contains_index(world)

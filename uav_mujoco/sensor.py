@@ -95,7 +95,7 @@ class VoxelSensor:
         first = self.window_origin_index(data.xpos[self.uav_body])
         i, j, k = first + self._half  # the window's first voxel in the padded grid
         static = self._padded[i:i + n, j:j + n, k:k + n]
-        movers = self._movers_in_window(data, first)
+        movers = self.movers_in_window(data, first)
         occupancy = static | movers if movers is not None else static.copy()
         channels = self.config.channels
         occluded = None
@@ -117,7 +117,8 @@ class VoxelSensor:
         self._previous = occupancy if occluded is None else occupancy * visible
         return out
 
-    def _movers_in_window(self, data: mujoco.MjData, first: np.ndarray) -> np.ndarray | None:
+    def movers_in_window(self, data: mujoco.MjData, first: np.ndarray) -> np.ndarray | None:
+        """The movers' voxels in the window starting at lattice index ``first`` (None without movers)."""
         if not len(self.dynamic_geoms):
             return None
         lo = self.grid.lo + first * self.grid.voxel
