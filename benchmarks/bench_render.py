@@ -23,11 +23,13 @@ def main() -> None:
         env.step(13)
     rows = {}
     for camera in ("chase", "overview", "fpv"):
-        for label, overlays in (("overlays", Overlays(astar=True)), ("plain", Overlays(False, False, False))):
+        for label, overlays in (("overlays", Overlays(astar=True)),
+                                ("overlays, wire voxels", Overlays(astar=True, voxel_style="wire")),
+                                ("plain", Overlays(False, False, False))):
             with RolloutRenderer(env, 640, 480, camera, overlays) as r:
                 ms = median_ms(r.frame, args.frames)
                 rows[f"{camera}, {label}: fps"] = 1000.0 / ms
-                if label == "overlays":
+                if label.startswith("overlays"):
                     rows[f"{camera}, overlay geoms"] = r.added_geoms
     report("render 640x480", rows, unit="")
 

@@ -162,3 +162,16 @@ def test_gymnasium_record_video_wrapper_works(tmp_path):
     env.close()
     videos = list((tmp_path / "videos").glob("*.mp4"))
     assert videos and videos[0].stat().st_size > 1000
+
+
+def test_wire_voxel_style_draws_the_same_boxes_as_outlines():
+    env = gym.make(uav_mujoco.ENV_IDS["perm4"])
+    env.reset(seed=4)
+    with RolloutRenderer(env, 320, 240, "chase", Overlays(False, False, True, voxel_style="wire")) as r:
+        r.frame()
+        kinds = [int(r._renderer.scene.geoms[i].type) for i in range(r._renderer.scene.ngeom - r.added_geoms,
+                                                                      r._renderer.scene.ngeom)]
+        assert r.added_geoms == len(r.voxel_boxes()) > 0
+        assert int(mujoco.mjtGeom.mjGEOM_LINEBOX) in kinds
+    with pytest.raises(ValueError, match="voxel_style='dots' is invalid"):
+        Overlays(voxel_style="dots")

@@ -31,6 +31,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--height", type=int, default=480)
     p.add_argument("--astar-overlay", action="store_true", help="draw the A* path")
     p.add_argument("--no-voxels", action="store_true", help="do not draw the local voxel map")
+    p.add_argument("--wire-voxels", action="store_true", help="draw static voxels as outlines (faster)")
     p.add_argument("--gif", action="store_true", help="also write a gif")
     p.add_argument("--out-dir", type=Path, default=Path("renders"))
     p.add_argument("--name", default=None, help="file name stem (default: from the policy and permutation)")
@@ -86,7 +87,8 @@ def main(argv: list[str] | None = None) -> int:
             policy = lambda obs: env.action_space.sample()  # noqa: E731
         name = args.name or f"{args.policy}_{args.permutation}"
 
-    overlays = Overlays(voxels=not args.no_voxels, astar=args.astar_overlay)
+    overlays = Overlays(voxels=not args.no_voxels, astar=args.astar_overlay,
+                        voxel_style="wire" if args.wire_voxels else "translucent")
     fps = int(round(1 / config.control_period))
     all_frames: list[np.ndarray] = []
     try:

@@ -24,6 +24,7 @@ from .gl import RenderingUnavailable, make_renderer
 CAMERAS = {"chase": "uav_chase", "overview": "overview", "fpv": "uav_fpv"}
 _STATIC_RGBA = np.array([0.35, 0.55, 0.95, 0.18], dtype=np.float32)
 _MOVER_RGBA = np.array([1.0, 0.55, 0.1, 0.45], dtype=np.float32)
+_WIRE_RGBA = np.array([0.35, 0.55, 0.95, 1.0], dtype=np.float32)
 _TRAIL_RGBA = np.array([0.2, 0.9, 0.3, 0.9], dtype=np.float32)
 _PATH_RGBA = np.array([0.95, 0.9, 0.2, 0.8], dtype=np.float32)
 _GOAL_RGBA = np.array([1.0, 0.15, 0.15, 0.5], dtype=np.float32)
@@ -40,6 +41,13 @@ class Overlays:
     astar: bool = False
     max_voxels: int = 1500
     """Most voxel boxes drawn per frame."""
+    voxel_style: str = "translucent"
+    """'translucent' boxes, or 'wire': static voxels as box outlines (faster on a software renderer;
+    mover voxels stay translucent)."""
+
+    def __post_init__(self) -> None:
+        if self.voxel_style not in ("translucent", "wire"):
+            raise ValueError(f"voxel_style={self.voxel_style!r} is invalid: must be 'translucent' or 'wire'")
 
 
 class RolloutRenderer:
@@ -130,8 +138,14 @@ class RolloutRenderer:
         return boxes
 
     def _draw_voxels(self, scene: mujoco.MjvScene) -> None:
+        wire = self.overlays.voxel_style == "wire"
         for centre, half, mover in self.voxel_boxes():
-            self._add(scene, mujoco.mjtGeom.mjGEOM_BOX, half, centre, _EYE, _MOVER_RGBA if mover else _STATIC_RGBA)
+            if mover:
+                self._add(scene, mujoco.mjtGeom.mjGEOM_BOX, half, centre, _EYE, _MOVER_RGBA)
+            elif wire:
+                self._add(scene, mujoco.mjtGeom.mjGEOM_LINEBOX, half, centre, _EYE, _WIRE_RGBA)
+            else:
+                self._add(scene, mujoco.mjtGeom.mjGEOM_BOX, half, centre, _EYE, _STATIC_RGBA)
 
     def _draw_polyline(self, scene: mujoco.MjvScene, points: np.ndarray, width: float, rgba) -> None:
         for a, b in zip(points[:-1], points[1:]):
