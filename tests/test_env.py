@@ -285,3 +285,15 @@ def test_100k_step_random_soak_has_no_nan_and_no_warning():
         assert not any(w.number for w in env.unwrapped.data.warning)
         assert np.all(np.isfinite(env.unwrapped.data.qpos))
     assert steps == 100_000
+
+
+def test_unknown_override_on_a_config_is_refused():
+    from uav_mujoco import EnvConfig
+    with pytest.raises(ConfigError, match=r"UavNavEnv overrides \['warp'\] are invalid: valid EnvConfig fields"):
+        UavNavEnv(EnvConfig(), warp=1)
+
+
+def test_a_given_scene_is_used_as_it_is():
+    env = UavNavEnv(permutation="perm3", scene=SceneConfig(kind="empty", n_movers=2))
+    env.reset(seed=0)
+    assert env.scene.config.kind == "empty" and len(env.scene.mover_geoms) == 2

@@ -101,12 +101,12 @@ PERMUTATIONS = {
 def permutation_config(name: str, **overrides) -> EnvConfig:
     """The EnvConfig of a Table III permutation ('perm1'..'perm6' or 'complex'), with field overrides.
 
-    ``reward`` may be a preset name ('dqn', 'ddpg', 'ppo') or a RewardConfig.
+    ``reward`` may be a preset name ('dqn', 'ddpg', 'ppo') or a RewardConfig. A ``scene`` given here is
+    used as it is; otherwise the permutation's scene kind and mover count are applied to SceneConfig().
     """
     check_choice("permutation", "name", name, PERMUTATIONS)
     perm = PERMUTATIONS[name]
-    scene = overrides.pop("scene", None) or SceneConfig()
-    scene = replace(scene, kind=perm.kind, n_movers=perm.n_movers)
+    scene = overrides.pop("scene", None) or replace(SceneConfig(), kind=perm.kind, n_movers=perm.n_movers)
     reward = overrides.pop("reward", "ppo")
     if isinstance(reward, str):
         reward = RewardConfig.preset(reward)

@@ -11,6 +11,7 @@ import numpy as np
 from . import rewards
 from .actions import action_space, to_command
 from .env_config import EnvConfig, permutation_config
+from .errors import ConfigError
 from .gl import make_renderer
 from .planning import GridPlanner
 from .rewards import RewardConfig
@@ -37,6 +38,10 @@ class UavNavEnv(gym.Env):
         if config is None:
             config = permutation_config(permutation or "perm1", **overrides)
         elif overrides:
+            unknown = set(overrides) - set(EnvConfig.__dataclass_fields__)
+            if unknown:
+                raise ConfigError(f"UavNavEnv overrides {sorted(unknown)} are invalid: valid EnvConfig fields are "
+                                  f"{sorted(EnvConfig.__dataclass_fields__)}")
             if isinstance(overrides.get("reward"), str):
                 overrides["reward"] = RewardConfig.preset(overrides["reward"])
             config = replace(config, **overrides)
