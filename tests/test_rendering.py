@@ -175,3 +175,18 @@ def test_wire_voxel_style_draws_the_same_boxes_as_outlines():
         assert int(mujoco.mjtGeom.mjGEOM_LINEBOX) in kinds
     with pytest.raises(ValueError, match="voxel_style='dots' is invalid"):
         Overlays(voxel_style="dots")
+
+
+def test_rendering_leaves_the_observations_unchanged():
+    from uav_mujoco.sensor import MapConfig
+    cfg = MapConfig(channels=("occupancy", "movers", "previous"))
+    plain = gym.make(uav_mujoco.ENV_IDS["perm3"], map=cfg)
+    watched = gym.make(uav_mujoco.ENV_IDS["perm3"], map=cfg)
+    plain.reset(seed=6)
+    watched.reset(seed=6)
+    with RolloutRenderer(watched, 160, 120, "chase") as r:
+        for action in (22, 22, 14, 13, 4):
+            r.frame()
+            a, *_ = plain.step(action)
+            b, *_ = watched.step(action)
+            np.testing.assert_array_equal(a["map"], b["map"])

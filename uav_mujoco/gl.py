@@ -58,6 +58,15 @@ def make_renderer(model, height: int, width: int, max_geom: int = 10000):
         raise RenderingUnavailable(_message(backend(), error)) from error
 
 
+def fast_render_flags(scene) -> None:
+    """Turn off what a software renderer pays most for: shadows (about 5x), reflections and the skybox.
+    Call after each ``update_scene``."""
+    import mujoco
+
+    for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION, mujoco.mjtRndFlag.mjRND_SKYBOX):
+        scene.flags[flag] = 0
+
+
 def _message(requested: str, error: BaseException) -> str:
     return (f"offscreen rendering is unavailable with MUJOCO_GL={requested!r} ({type(error).__name__}: {error}). "
             f"Choices that work without a display: MUJOCO_GL=egl (no GPU needed, through Mesa: Debian packages "

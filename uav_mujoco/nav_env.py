@@ -12,15 +12,12 @@ from . import rewards
 from .actions import action_space, to_command
 from .env_config import EnvConfig, permutation_config
 from .errors import ConfigError
-from .gl import make_renderer
+from .gl import fast_render_flags, make_renderer
 from .planning import GridPlanner
 from .rewards import RewardConfig
 from .scene import KIND_DYNAMIC, Scene, build_scene
 from .sensor import VoxelSensor
 from .spawn import Episode, sample_episode
-
-COLLISION_KINDS = ("none", "static", "dynamic")
-
 
 class UavNavEnv(gym.Env):
     """Fly a velocity-controlled quadrotor to a 3D goal, seeing a local voxel map and the goal vector.
@@ -74,7 +71,10 @@ class UavNavEnv(gym.Env):
             self.scene = build_scene(cfg.scene, self.np_random)
             self._planner = GridPlanner(self.scene.occupied)
             self.data = mujoco.MjData(self.scene.model)
+            self.sensor = VoxelSensor(self.scene.model, self.scene.grid, self.scene.occupied, self.scene.mover_geoms,
+                                      self.scene.uav_body, cfg.map)
         scene = self.scene
+        self.sensor.reset()
         movers_start = scene.movers.reset()
         self.episode = sample_episode(scene, self.np_random, cfg.target_distance, cfg.distance_tolerance,
                                       cfg.spawn_clearance, avoid=movers_start, avoid_radius=cfg.mover_clearance,
@@ -87,12 +87,10 @@ class UavNavEnv(gym.Env):
         if len(scene.mover_mocap):
             data.mocap_pos[scene.mover_mocap] = movers_start
         mujoco.mj_forward(scene.model, data)
-        self.sensor = VoxelSensor(scene.model, scene.grid, scene.occupied, scene.mover_geoms, scene.uav_body, cfg.map)
         self._steps = 0
         self._path_length = 0.0
         self._position = self.episode.start.copy()
         self._distance = float(np.linalg.norm(self.episode.goal - self._position))
-        self._done = False
         info = self._info(terms={name: 0.0 for name in rewards.TERMS}, success=False, collision="none")
         info.pop("_reward")
         return self._observation(), info
@@ -181,7 +179,7 @@ class UavNavEnv(gym.Env):
             self._renderer = make_renderer(self.scene.model, self.config.render_height, self.config.render_width)
             self._render_model = self.scene.model
         self._renderer.update_scene(self.data, camera=self.config.render_camera)
-        self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+        fast_render_flags(self._renderer.scene)
         return self._renderer.render()
 
     def _close_renderer(self) -> None:

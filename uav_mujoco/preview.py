@@ -15,7 +15,7 @@ import numpy as np
 
 from .atomic import write_bytes_atomic
 from .errors import ConfigError
-from .gl import RenderingUnavailable, make_renderer
+from .gl import RenderingUnavailable, fast_render_flags, make_renderer
 from .scene import Scene, build_scene
 from .scene_config import SCENE_KINDS, SceneConfig
 
@@ -32,7 +32,7 @@ def render_scene(scene: Scene, width: int = 960, height: int = 720, camera: str 
     mujoco.mj_forward(model, data)
     with make_renderer(model, height, width) as renderer:
         renderer.update_scene(data, camera=camera)
-        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+        fast_render_flags(renderer.scene)
         return renderer.render().copy()
 
 

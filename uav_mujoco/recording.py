@@ -19,7 +19,7 @@ import mujoco
 import numpy as np
 
 from .atomic import atomic_path, write_bytes_atomic
-from .gl import RenderingUnavailable, make_renderer
+from .gl import RenderingUnavailable, fast_render_flags, make_renderer
 
 CAMERAS = {"chase": "uav_chase", "overview": "overview", "fpv": "uav_fpv"}
 _STATIC_RGBA = np.array([0.35, 0.55, 0.95, 0.18], dtype=np.float32)
@@ -81,9 +81,7 @@ class RolloutRenderer:
             self._trail.append(position)
         r = self._renderer
         r.update_scene(env.data, camera=CAMERAS[self.camera])
-        # shadows cost about 5x on a software renderer; reflections and the skybox a little more
-        for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION, mujoco.mjtRndFlag.mjRND_SKYBOX):
-            r.scene.flags[flag] = 0
+        fast_render_flags(r.scene)
         before = r.scene.ngeom
         self._draw(r.scene)
         self.added_geoms = r.scene.ngeom - before
@@ -104,14 +102,14 @@ class RolloutRenderer:
                       _EYE, _GOAL_RGBA)
 
     def voxel_cells(self) -> tuple[np.ndarray, np.ndarray]:
-        """World centres of the local map's occupied voxels inside the arena, and whether each is a mover."""
+        """World centres of the local map's occupied voxels inside the arena (only the visible ones when
+        the map has visibility on), and whether each is a mover."""
         env = self.env
         sensor, scene = env.sensor, env.scene
-        first = sensor.window_origin_index(env.data.xpos[scene.uav_body])
-        local = sensor.observe(env.data)
-        channels = env.config.map.channels
-        occupied = local[channels.index("occupancy")] if "occupancy" in channels else local[0]
-        movers = sensor.movers_in_window(env.data, first)
+        first, occupied, movers = sensor.window(env.data)
+        occluded = sensor.occluded(occupied)
+        if occluded is not None:
+            occupied = occupied * (1 - occluded)
         idx = np.argwhere(occupied)
         world = idx + first
         inside = scene.grid.contains_index(world)

@@ -79,7 +79,6 @@ class VoxelSensor:
             and sizes[0] <= grid.voxel else None)
         self._previous = np.zeros((config.size,) * 3, dtype=np.uint8)
         self._paths = _sight_lines(config.size) if config.visibility else None
-        self.shape = (len(config.channels),) + (config.size,) * 3
 
     def reset(self) -> None:
         self._previous[:] = 0
@@ -89,32 +88,44 @@ class VoxelSensor:
         centre = np.clip(self.grid.index_of(pos), 0, np.asarray(self.grid.shape) - 1)
         return centre - self._half
 
-    def observe(self, data: mujoco.MjData) -> np.ndarray:
-        """A fresh (C, n, n, n) uint8 map for the UAV's current position."""
+    def window(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """The window at the UAV's position, without touching the sensor's state: its first lattice
+        index, its occupancy (static and movers) and the movers' layer (None without movers)."""
         n = self.config.size
         first = self.window_origin_index(data.xpos[self.uav_body])
         i, j, k = first + self._half  # the window's first voxel in the padded grid
         static = self._padded[i:i + n, j:j + n, k:k + n]
         movers = self.movers_in_window(data, first)
         occupancy = static | movers if movers is not None else static.copy()
-        channels = self.config.channels
-        occluded = None
-        if self._paths is not None:
-            flat = np.append(occupancy.ravel(), 0)
-            occluded = flat[self._paths].any(axis=1).reshape(occupancy.shape).astype(np.uint8)
+        return first, occupancy, movers
+
+    def occluded(self, occupancy: np.ndarray) -> np.ndarray | None:
+        """1 where a voxel is hidden from the centre by an occupied voxel (None without visibility)."""
+        if self._paths is None:
+            return None
+        flat = np.append(occupancy.ravel(), 0)
+        return flat[self._paths].any(axis=1).reshape(occupancy.shape).astype(np.uint8)
+
+    def observe(self, data: mujoco.MjData) -> np.ndarray:
+        """A fresh (C, n, n, n) uint8 map for the UAV's current position."""
+        n = self.config.size
+        _, occupancy, movers = self.window(data)
+        occluded = self.occluded(occupancy)
+        if occluded is not None:
             visible = 1 - occluded
-        out = np.empty((len(channels), n, n, n), dtype=np.uint8)
-        for c, name in enumerate(channels):
+            occupancy = occupancy * visible
+            movers = movers * visible if movers is not None else None
+        out = np.empty((len(self.config.channels), n, n, n), dtype=np.uint8)
+        for c, name in enumerate(self.config.channels):
             if name == "occupancy":
-                out[c] = occupancy if occluded is None else occupancy * visible
+                out[c] = occupancy
             elif name == "movers":
-                layer = movers if movers is not None else 0
-                out[c] = layer if occluded is None else layer * visible
+                out[c] = movers if movers is not None else 0
             elif name == "previous":
                 out[c] = self._previous
             else:
                 out[c] = occluded
-        self._previous = occupancy if occluded is None else occupancy * visible
+        self._previous = occupancy
         return out
 
     def movers_in_window(self, data: mujoco.MjData, first: np.ndarray) -> np.ndarray | None:
