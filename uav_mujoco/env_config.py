@@ -71,9 +71,6 @@ class EnvConfig:
     def substeps(self) -> int:
         return int(round(self.control_period / self.scene.timestep))
 
-    def with_(self, **changes) -> "EnvConfig":
-        return replace(self, **changes)
-
 
 @dataclass(frozen=True)
 class Permutation:

@@ -12,7 +12,6 @@ import os
 import sys
 import warnings
 
-WORKING_BACKENDS = ("egl", "osmesa")
 _failure: tuple[str, BaseException] | None = None
 
 

@@ -38,8 +38,3 @@ class VoxelGrid:
     def contains_index(self, index) -> np.ndarray:
         index = np.asarray(index)
         return np.all((index >= 0) & (index < np.asarray(self.shape)), axis=-1)
-
-    def all_centres(self) -> np.ndarray:
-        """(nx, ny, nz, 3) voxel centres."""
-        axes = [self.origin[a] + (np.arange(self.shape[a]) + 0.5) * self.voxel for a in range(3)]
-        return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)

@@ -38,13 +38,6 @@ def _ray_function(model: mujoco.MjModel, data: mujoco.MjData, geom_id: int):
     return lambda pnt, vec: mujoco.mju_rayGeom(pos, mat, size, pnt, vec, geom_type)
 
 
-def geom_voxels(model: mujoco.MjModel, data: mujoco.MjData, geom_id: int, grid: VoxelGrid,
-                lines_per_voxel: int = 2, bounds: tuple[np.ndarray, np.ndarray] | None = None,
-                mujoco_rays: bool = False) -> np.ndarray:
-    """Indices (n, 3) of the lattice voxels one geom occupies; see :func:`voxelise`."""
-    return voxelise(model, data, [geom_id], grid, lines_per_voxel, bounds, mujoco_rays)
-
-
 def voxelise(model: mujoco.MjModel, data: mujoco.MjData, geom_ids, grid: VoxelGrid,
              lines_per_voxel: int = 2, bounds: tuple[np.ndarray, np.ndarray] | None = None,
              mujoco_rays: bool = False) -> np.ndarray:

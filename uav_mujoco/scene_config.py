@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 from .errors import (check_choice, check_int_range, check_positive,
                      check_range_pair, check_vector, fail)
@@ -154,7 +154,4 @@ class SceneConfig:
         """Movers need a free region each; allow one per 2 m^2 of floor."""
         sx, sy, _ = self.arena_size
         return int(sx * sy / 2.0)
-
-    def with_(self, **changes) -> "SceneConfig":
-        return replace(self, **changes)
 

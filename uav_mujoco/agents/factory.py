@@ -5,7 +5,6 @@ from typing import Any, Callable
 
 import gymnasium as gym
 import numpy as np
-import torch
 from stable_baselines3 import DDPG, DQN, PPO
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.noise import OrnsteinUhlenbeckActionNoise
@@ -99,13 +98,6 @@ def extractors(model: BaseAlgorithm) -> dict[str, nn.Module]:
     return {name: getattr(policy, name).features_extractor for name in ("actor", "actor_target", "critic", "critic_target")}
 
 
-def copy_extractor(source: BaseAlgorithm, target: BaseAlgorithm) -> None:
-    """Load ``source``'s online extractor weights into every extractor copy of ``target``."""
-    state = next(iter(extractors(source).values())).state_dict()
-    for module in extractors(target).values():
-        module.load_state_dict(state)
-
-
 def freeze_extractor(model: BaseAlgorithm) -> int:
     """Stop gradients through every extractor copy; returns the number of frozen parameters."""
     count = 0
@@ -115,7 +107,3 @@ def freeze_extractor(model: BaseAlgorithm) -> int:
             count += p.numel()
     return count
 
-
-def extractor_state(model: BaseAlgorithm) -> dict[str, torch.Tensor]:
-    """A detached copy of the online extractor's weights (to compare across training)."""
-    return {k: v.detach().clone() for k, v in next(iter(extractors(model).values())).state_dict().items()}
