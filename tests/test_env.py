@@ -77,7 +77,9 @@ def test_observations_are_fresh_arrays_and_not_constant():
     previous = obs
     seen_maps = [obs["map"].copy()]
     for _ in range(10):
-        obs, *_ = env.step(env.action_space.sample())
+        obs, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        if terminated or truncated:
+            obs, _ = env.reset()
         for key in ("map", "goal"):
             assert not np.shares_memory(obs[key], previous[key])
         seen_maps.append(obs["map"].copy())
@@ -140,9 +142,7 @@ def test_flight_into_a_wall_ends_with_a_static_collision():
     start = g.pos.copy()
     start[2] = min(1.0, 2 * g.size[2] - 0.3)
     start[axis] -= g.size[axis] + 1.0
-    env.data.qpos[env.scene.uav_qpos] = start
-    env._position = start.copy()
-    mujoco.mj_forward(env.scene.model, env.data)
+    env.place_uav(start)
     direction = np.zeros(3, dtype=int)
     direction[axis] = 1
     for _ in range(20):
@@ -160,9 +160,7 @@ def test_flight_into_a_mover_ends_with_a_dynamic_collision():
     start = mover - np.array([1.2, 0, 0])
     if start[0] < env.scene.grid.lo[0] + 0.5:
         start = mover + np.array([1.2, 0, 0])
-    env.data.qpos[env.scene.uav_qpos] = start
-    env._position = start.copy()
-    mujoco.mj_forward(env.scene.model, env.data)
+    env.place_uav(start)
     command = np.sign(mover - start) * (np.abs(mover - start) > 0.05)
     for _ in range(20):
         _, _, terminated, _, info = env.step(direction_index(command))

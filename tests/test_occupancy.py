@@ -110,7 +110,9 @@ def test_local_map_matches_the_reference_on_seeded_scenes(kind, movers):
     for seed in range(4):
         obs, _ = env.reset(seed=seed)
         for _ in range(5):
-            obs, *_ = env.step(env.action_space.sample())
+            obs, _, terminated, *_ = env.step(env.action_space.sample())
+            if terminated:
+                break
         scene, data, sensor = env.scene, env.data, env.sensor
         first = sensor.window_origin_index(data.xpos[scene.uav_body])
         n = env.config.map.size

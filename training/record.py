@@ -89,7 +89,7 @@ def main(argv: list[str] | None = None) -> int:
 
     overlays = Overlays(voxels=not args.no_voxels, astar=args.astar_overlay,
                         voxel_style="wire" if args.wire_voxels else "translucent")
-    fps = int(round(1 / config.control_period))
+    fps = 1.0 / config.period
     all_frames: list[np.ndarray] = []
     try:
         with RolloutRenderer(env, args.width, args.height, args.camera, overlays) as renderer:

@@ -57,6 +57,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", type=Path, default=None, help="continue the run in this folder")
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--no-video", action="store_true")
+    p.add_argument("--torch-threads", type=int, default=None,
+                   help="torch CPU threads (default: 2, or the cores if fewer); 1 when another job is busy")
     return p
 
 
@@ -106,13 +108,17 @@ def _deep_update(target: dict, change: dict) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    p = parser()
+    args = p.parse_args(argv if argv else DEFAULT_ARGS)  # before the heavy imports: --help stays fast
+    if args.torch_threads is not None and args.torch_threads < 1:
+        p.error(f"--torch-threads={args.torch_threads} is invalid: must be >= 1")
     tune_malloc()
+    # OpenMP threads that spin while waiting made one update 20x slower next to any other busy process
+    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     import torch
-    torch.set_num_threads(min(2, os.cpu_count() or 1))
+    torch.set_num_threads(args.torch_threads or min(2, os.cpu_count() or 1))
     from uav_mujoco.agents.curriculum import RunConfig, run_curriculum
 
-    p = parser()
-    args = p.parse_args(argv if argv else DEFAULT_ARGS)
     if args.resume is not None:
         config_file = args.resume / "config.json"
         if not config_file.exists():

@@ -1,20 +1,29 @@
-"""Action spaces: Discrete(27) Moore-neighbourhood moves (Eq. 1) or a continuous velocity command.
+"""Action modes: Discrete(27) Moore-neighbourhood moves (Eq. 1) or a continuous velocity command.
 
 Discrete index a maps to the direction ``DIRECTIONS[a]`` = (dx, dy, dz) with each component in
-{-1, 0, 1}: a = 9 * (dx + 1) + 3 * (dy + 1) + (dz + 1), so a = 13 is (0, 0, 0), hover. The command is
-a displacement of one voxel along each non-zero axis, as Eq. 1's P_{t+1} = P_t + dP: the target is the
-centre of the voxel the UAV is in, plus dP voxels, and the env flies there with the velocity servos
-(see EnvConfig.position_gain). A continuous action u in [-1, 1]^3 is a velocity command u * max_speed;
-out-of-range values are clipped to the box, non-finite ones raise.
+{-1, 0, 1}: a = 9 * (dx + 1) + 3 * (dy + 1) + (dz + 1), so a = 13 is (0, 0, 0), hover. As Eq. 1's
+P_{t+1} = P_t + dP, the target is the centre of the voxel the UAV is in plus dP voxels; the velocity
+servos fly a rest-to-rest minimum-jerk trajectory there (``moves``), so every step ends on the target
+voxel centre, at rest. A continuous action u in [-1, 1]^3 is a velocity command u * max_speed held for
+the step; out-of-range values are clipped to the box, non-finite or non-numeric ones raise.
+
+Each mode is a small object with the same three parts: ``space``, ``command(action)`` (the validated,
+normalised command, also the unit of the step-cost reward term) and the controller pair
+``begin(command, position, velocity)`` / ``control(t, position)`` that the env calls per substep.
 """
 from __future__ import annotations
 
 import itertools
+import numbers
 
 import gymnasium as gym
 import numpy as np
 
-ACTION_MODES = ("discrete", "continuous")
+from .grid import VoxelGrid
+from .moves import MoveTrajectory
+
+DISCRETE, CONTINUOUS = "discrete", "continuous"
+MODE_NAMES = (DISCRETE, CONTINUOUS)
 DIRECTIONS = np.array(list(itertools.product((-1, 0, 1), repeat=3)), dtype=np.float64)
 HOVER = 13
 """Index of (0, 0, 0): hold the centre of the current voxel."""
@@ -25,25 +34,92 @@ def direction_index(direction) -> int:
     return 9 * (dx + 1) + 3 * (dy + 1) + (dz + 1)
 
 
+def discrete_index(action) -> int:
+    """The integer in [0, 26] that ``action`` holds; ValueError for anything else (bools, floats, strings)."""
+    allowed = "the discrete mode takes one integer in [0, 26] (a Python or numpy integer, 0-d or shape (1,))"
+    if isinstance(action, (bool, np.bool_)):
+        raise ValueError(f"action={action!r} is invalid: {allowed}, not a bool")
+    if isinstance(action, numbers.Integral):
+        index = int(action)
+    elif isinstance(action, np.ndarray) and action.shape in ((), (1,)) and np.issubdtype(action.dtype, np.integer):
+        index = int(action.reshape(()))
+    else:
+        raise ValueError(f"action={action!r} is invalid: {allowed}")
+    if not 0 <= index < len(DIRECTIONS):
+        raise ValueError(f"action={index} is invalid: {allowed}")
+    return index
+
+
+def continuous_vector(action) -> np.ndarray:
+    """``action`` as 3 finite float64 values; ValueError for strings, bools, None, NaN or another size."""
+    allowed = "the continuous mode takes 3 numbers (vx, vy, vz), finite, in [-1, 1]"
+    arr = np.asarray(action) if not isinstance(action, (str, bytes)) else None
+    if arr is None or arr.dtype == np.bool_ or not (np.issubdtype(arr.dtype, np.integer)
+                                                    or np.issubdtype(arr.dtype, np.floating)):
+        raise ValueError(f"action={action!r} is invalid: {allowed}")
+    arr = arr.astype(np.float64).ravel()
+    if arr.shape != (3,):
+        raise ValueError(f"action={action!r} is invalid: {allowed}; got {arr.size} values")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"action={action!r} is invalid: it holds a NaN or infinity; {allowed}")
+    return arr
+
+
+class DiscreteMoves:
+    """Eq. 1 moves of one voxel per step along each non-zero axis of dP, landing at rest."""
+
+    name = DISCRETE
+
+    def __init__(self, grid: VoxelGrid, max_speed: float, move_time: float, gain: float, servo_lag: float):
+        self.space = gym.spaces.Discrete(len(DIRECTIONS))
+        self.grid = grid
+        self.max_speed = max_speed
+        self.move_time = move_time
+        self.gain = gain
+        self.servo_lag = servo_lag
+        self._trajectory: MoveTrajectory | None = None
+        self.target = np.zeros(3)
+
+    def command(self, action) -> np.ndarray:
+        return DIRECTIONS[discrete_index(action)]
+
+    def begin(self, command: np.ndarray, position: np.ndarray, velocity: np.ndarray) -> None:
+        self.target = self.grid.centre_of(self.grid.index_of(position) + command.astype(int))
+        self._trajectory = MoveTrajectory(position, velocity, self.target, self.move_time)
+
+    def control(self, t: float, position: np.ndarray) -> np.ndarray:
+        """Velocity command at time ``t`` into the step: the reference velocity, the servo-lag feedforward
+        of the reference acceleration and a proportional correction toward the reference position."""
+        ref_pos, ref_vel, ref_acc = self._trajectory.at(t)
+        command = ref_vel + self.servo_lag * ref_acc + self.gain * (ref_pos - position)
+        return np.clip(command, -self.max_speed, self.max_speed)
+
+
+class VelocityCommand:
+    """u in [-1, 1]^3 mapped to a velocity u * max_speed, held for the whole step."""
+
+    name = CONTINUOUS
+
+    def __init__(self, max_speed: float):
+        self.space = gym.spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
+        self.max_speed = max_speed
+        self._velocity = np.zeros(3)
+
+    def command(self, action) -> np.ndarray:
+        return np.clip(continuous_vector(action), -1.0, 1.0)
+
+    def begin(self, command: np.ndarray, position: np.ndarray, velocity: np.ndarray) -> None:
+        self._velocity = command * self.max_speed
+
+    def control(self, t: float, position: np.ndarray) -> np.ndarray:
+        return self._velocity
+
+
+ActionMode = DiscreteMoves | VelocityCommand
+
+
 def action_space(mode: str) -> gym.Space:
-    if mode == "discrete":
+    """The Gymnasium space of an action mode by name (without building its controller)."""
+    if mode == DISCRETE:
         return gym.spaces.Discrete(len(DIRECTIONS))
     return gym.spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
-
-
-def to_command(mode: str, action) -> np.ndarray:
-    """Normalised velocity command in [-1, 1]^3; raises ValueError on a non-finite or invalid action."""
-    if mode == "discrete":
-        arr = np.asarray(action)
-        if arr.size != 1 or not np.issubdtype(arr.dtype, np.integer) and not float(arr.ravel()[0]).is_integer():
-            raise ValueError(f"action={action!r} is invalid: the discrete mode takes one integer in [0, 26]")
-        index = int(arr.ravel()[0])
-        if not 0 <= index < len(DIRECTIONS):
-            raise ValueError(f"action={index} is invalid: the discrete mode takes an integer in [0, 26]")
-        return DIRECTIONS[index]
-    arr = np.asarray(action, dtype=np.float64).ravel()
-    if arr.shape != (3,):
-        raise ValueError(f"action={action!r} is invalid: the continuous mode takes 3 numbers (vx, vy, vz)")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"action={action!r} is invalid: it holds a NaN or infinity")
-    return np.clip(arr, -1.0, 1.0)

@@ -3,11 +3,20 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
-from .actions import ACTION_MODES
+from .actions import MODE_NAMES
 from .errors import check_choice, check_int_range, check_non_negative, check_positive, fail
 from .rewards import RewardConfig
 from .scene_config import SceneConfig
 from .sensor import MapConfig
+
+
+DEFAULT_PERIODS = {"discrete": 0.4, "continuous": 0.2}
+"""Seconds per step by action mode. A discrete move of one voxel (0.5 m per axis) must start and end at
+rest: with the default 3 g force limit a minimum-jerk move needs about 0.32 s, plus time to settle."""
+MAX_CONTROL_PERIOD = 5.0
+MAX_SUBSTEPS = 500
+ALGORITHM_PRESETS = {"ppo": ("ppo", "discrete"), "dqn": ("dqn", "discrete"), "ddpg": ("ddpg", "continuous")}
+"""``preset=`` name -> (Table I reward preset, action mode) of the paper's algorithm."""
 
 
 @dataclass(frozen=True)
@@ -29,11 +38,18 @@ class EnvConfig:
     """Least distance in m from the start and goal points to any occupied voxel."""
     mover_clearance: float = 1.5
     """Least distance in m between the start point and any mover's initial position."""
-    control_period: float = 0.2
-    """Seconds per env step; must be a whole number of physics timesteps."""
-    position_gain: float = 15.0
-    """Discrete mode: velocity command = gain * (target - position) per substep, in 1/s, clipped to
-    the UAV's max speed, where target = the centre of the UAV's voxel + dP * voxel (Eq. 1)."""
+    control_period: float | None = None
+    """Seconds per env step, a whole number of physics timesteps; None takes the action mode's default
+    (``DEFAULT_PERIODS``: 0.4 s for a discrete move, 0.2 s for a continuous velocity command). See
+    ``period`` for the resolved value."""
+    move_share: float = 0.8
+    """Discrete mode: share of the step in which the minimum-jerk move to the target voxel centre is
+    flown; the rest of the step holds the target (it settles the servo lag)."""
+    position_gain: float = 5.0
+    """Discrete mode: proportional correction toward the reference position, in 1/s, added to the
+    reference velocity (see ``actions.DiscreteMoves.control``)."""
+    observe_velocity: bool = False
+    """Add ``obs["velocity"]``, the UAV's velocity in m/s (off: the paper's observation)."""
     max_episode_steps: int = 100
     """Time limit applied by TimeLimit on registered ids (truncation)."""
     render_width: int = 640
@@ -46,15 +62,29 @@ class EnvConfig:
         for name, kind in (("scene", SceneConfig), ("map", MapConfig), ("reward", RewardConfig)):
             if not isinstance(getattr(self, name), kind):
                 fail(owner, name, getattr(self, name), f"must be a {kind.__name__}")
-        check_choice(owner, "action_mode", self.action_mode, ACTION_MODES)
-        for name in ("target_distance", "goal_epsilon", "control_period", "position_gain"):
+        check_choice(owner, "action_mode", self.action_mode, MODE_NAMES)
+        for name in ("target_distance", "goal_epsilon", "position_gain"):
             check_positive(owner, name, getattr(self, name))
         for name in ("distance_tolerance", "spawn_clearance", "mover_clearance"):
             check_non_negative(owner, name, getattr(self, name))
-        substeps = self.control_period / self.scene.timestep
+        if self.control_period is not None:
+            check_positive(owner, "control_period", self.control_period)
+            if self.control_period > MAX_CONTROL_PERIOD:
+                fail(owner, "control_period", self.control_period, f"must be <= {MAX_CONTROL_PERIOD:g} s")
+        if isinstance(self.move_share, bool) or not isinstance(self.move_share, (int, float)) \
+                or not 0.0 < self.move_share <= 1.0:
+            fail(owner, "move_share", self.move_share, "must be a number in (0, 1]")
+        if not isinstance(self.observe_velocity, bool):
+            fail(owner, "observe_velocity", self.observe_velocity, "must be True or False")
+        substeps = self.period / self.scene.timestep
         if abs(substeps - round(substeps)) > 1e-6 or round(substeps) < 1:
             fail(owner, "control_period", self.control_period,
-                 f"must be a whole multiple of SceneConfig.timestep={self.scene.timestep:g} s")
+                 f"must be a whole multiple of SceneConfig.timestep={self.scene.timestep:g} s "
+                 f"(None takes {DEFAULT_PERIODS[self.action_mode]:g} s for the {self.action_mode} mode)")
+        if round(substeps) > MAX_SUBSTEPS:
+            fail(owner, "control_period", self.control_period,
+                 f"needs {round(substeps)} physics steps of {self.scene.timestep:g} s; at most {MAX_SUBSTEPS} "
+                 f"are allowed per env step: raise SceneConfig.timestep or shorten the period")
         sx, sy, sz = self.scene.arena_size
         reach = (sx ** 2 + sy ** 2 + sz ** 2) ** 0.5 - 2 * (self.spawn_clearance + self.scene.voxel_size)
         if self.target_distance > reach:
@@ -68,8 +98,18 @@ class EnvConfig:
         check_choice(owner, "render_camera", self.render_camera, ("uav_chase", "uav_fpv", "overview"))
 
     @property
+    def period(self) -> float:
+        """Seconds per env step: ``control_period``, or the action mode's default when it is None."""
+        return DEFAULT_PERIODS[self.action_mode] if self.control_period is None else float(self.control_period)
+
+    @property
     def substeps(self) -> int:
-        return int(round(self.control_period / self.scene.timestep))
+        return int(round(self.period / self.scene.timestep))
+
+    @property
+    def move_time(self) -> float:
+        """Duration of a discrete move's trajectory in s (the rest of the step holds the target)."""
+        return self.move_share * self.period
 
 
 @dataclass(frozen=True)
@@ -95,16 +135,22 @@ PERMUTATIONS = {
 }
 
 
-def permutation_config(name: str, **overrides) -> EnvConfig:
+def permutation_config(name: str, preset: str | None = None, **overrides) -> EnvConfig:
     """The EnvConfig of a Table III permutation ('perm1'..'perm6' or 'complex'), with field overrides.
 
-    ``reward`` may be a preset name ('dqn', 'ddpg', 'ppo') or a RewardConfig. A ``scene`` given here is
-    used as it is; otherwise the permutation's scene kind and mover count are applied to SceneConfig().
+    ``preset`` ('ppo', 'dqn' or 'ddpg'; default 'ppo') sets the algorithm's Table I reward and its action
+    mode together; an explicit ``reward`` or ``action_mode`` wins over it. ``reward`` may be a preset name
+    or a RewardConfig. A ``scene`` given here is used as it is; otherwise the permutation's scene kind and
+    mover count are applied to SceneConfig().
     """
     check_choice("permutation", "name", name, PERMUTATIONS)
+    if preset is not None:
+        check_choice("EnvConfig", "preset", preset, ALGORITHM_PRESETS)
+    reward_name, mode = ALGORITHM_PRESETS[preset or "ppo"]
+    overrides.setdefault("action_mode", mode)
     perm = PERMUTATIONS[name]
     scene = overrides.pop("scene", None) or replace(SceneConfig(), kind=perm.kind, n_movers=perm.n_movers)
-    reward = overrides.pop("reward", "ppo")
+    reward = overrides.pop("reward", reward_name)
     if isinstance(reward, str):
         reward = RewardConfig.preset(reward)
     unknown = set(overrides) - set(EnvConfig.__dataclass_fields__)

@@ -23,24 +23,31 @@ from .errors import ConfigError
 from .scene import build_scene
 from .scene_config import SCENE_KINDS, SceneConfig, UavConfig
 from .spawn import sample_episode
-from .uav_body import add_mover, add_uav, configure_physics
+from .meshes import quadrotor_mesh
+from .uav_body import UAV_MESH, UAV_SPAN, add_mover, add_uav, configure_physics
 
 ASSETS = Path(__file__).resolve().parent.parent / "assets"
 MESH_DIR = "meshes"
 
 
 def write_spec(spec: mujoco.MjSpec, folder: str | Path, name: str) -> Path:
-    """Write ``spec`` as ``folder/name.xml`` with its mesh assets under ``folder/meshes`` (atomically)."""
+    """Write ``spec`` as ``folder/name.xml`` with its mesh assets under ``folder/meshes`` (atomically).
+
+    A spec without file assets (meshes inlined) is written alone, with no ``meshdir``."""
     folder = Path(folder)
     assets = dict(spec.assets)
     previous = spec.meshdir
-    spec.meshdir = MESH_DIR
+    spec.meshdir = MESH_DIR if assets else ""
     try:
         xml = spec.to_xml()
     finally:
         spec.meshdir = previous
+    # MuJoCo writes <size nkey="..."/> for keyframes; attaching such a model into another spec then
+    # warns of an nkey conflict. Keyframes need no size entry, so it is left out.
+    xml = "\n".join(line for line in xml.splitlines() if not line.strip().startswith("<size nkey=")) + "\n"
     with atomic_folder(folder) as tmp:
-        (tmp / MESH_DIR).mkdir()
+        if assets:
+            (tmp / MESH_DIR).mkdir()
         for filename, data in sorted(assets.items()):
             (tmp / MESH_DIR / filename).write_bytes(bytes(data))
         (tmp / f"{name}.xml").write_text(xml)
@@ -48,13 +55,30 @@ def write_spec(spec: mujoco.MjSpec, folder: str | Path, name: str) -> Path:
 
 
 def uav_spec(config: UavConfig = UavConfig()) -> mujoco.MjSpec:
-    """The UAV alone (three slide joints, velocity servos), with a 'hover' keyframe 1 m up."""
+    """The UAV alone (three slide joints, velocity servos), with a 'hover' keyframe 1 m up.
+
+    Its frame mesh is inlined as vertices and faces, so the MJCF refers to no file: it loads, is
+    ``<include>``d and ``MjSpec.attach``ed from any folder."""
     spec = mujoco.MjSpec()
     spec.modelname = "uav"
     configure_physics(spec, SceneConfig().timestep)
     add_uav(spec, config)
+    inline_mesh(spec, UAV_MESH, quadrotor_mesh(UAV_SPAN))
     spec.add_key(name="hover", qpos=[0.0, 0.0, 1.0])
     return spec
+
+
+def inline_mesh(spec: mujoco.MjSpec, name: str, mesh) -> None:
+    """Replace mesh asset ``name``'s file by the trimesh ``mesh``'s vertices and faces, written in the MJCF."""
+    asset = spec.mesh(name)
+    filename = asset.file
+    asset.file = ""
+    asset.content_type = ""
+    asset.uservert = np.round(mesh.vertices, 6).ravel().tolist()
+    asset.userface = mesh.faces.ravel().tolist()
+    kept = {k: v for k, v in spec.assets.items() if k != filename}
+    spec.assets.clear()  # assigning a dict to MjSpec.assets merges into it
+    spec.assets.update(kept)
 
 
 def mover_spec() -> mujoco.MjSpec:

@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 
 from . import rewards
-from .actions import action_space, to_command
+from .actions import DISCRETE, ActionMode, DiscreteMoves, VelocityCommand, action_space
 from .env_config import EnvConfig, permutation_config
 from .errors import ConfigError
 from .gl import fast_render_flags, make_renderer
@@ -29,11 +29,11 @@ class UavNavEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
 
     def __init__(self, config: EnvConfig | None = None, render_mode: str | None = None,
-                 permutation: str | None = None, **overrides: Any):
-        if config is not None and permutation is not None:
-            raise ValueError("give either config or permutation, not both")
+                 permutation: str | None = None, preset: str | None = None, **overrides: Any):
+        if config is not None and (permutation is not None or preset is not None):
+            raise ValueError("give either config or permutation/preset, not both")
         if config is None:
-            config = permutation_config(permutation or "perm1", **overrides)
+            config = permutation_config(permutation or "perm1", preset=preset, **overrides)
         elif overrides:
             unknown = set(overrides) - set(EnvConfig.__dataclass_fields__)
             if unknown:
@@ -46,33 +46,37 @@ class UavNavEnv(gym.Env):
             raise ValueError(f"render_mode={render_mode!r} is invalid: must be None or 'rgb_array'")
         self.config = config
         self.render_mode = render_mode
-        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / config.control_period))}
+        self.metadata = {**self.metadata, "render_fps": 1.0 / config.period}
         self.action_space = action_space(config.action_mode)
         n = config.map.size
         bound = float(np.linalg.norm(config.scene.arena_size))
-        self.observation_space = gym.spaces.Dict({
+        spaces = {
             "map": gym.spaces.Box(0, 1, shape=(len(config.map.channels), n, n, n), dtype=np.uint8),
             "goal": gym.spaces.Box(-bound, bound, shape=(3,), dtype=np.float32),
-        })
+        }
+        if config.observe_velocity:
+            speed = 2.0 * config.scene.uav.max_speed
+            spaces["velocity"] = gym.spaces.Box(-speed, speed, shape=(3,), dtype=np.float32)
+        self.observation_space = gym.spaces.Dict(spaces)
         self.scene: Scene | None = None
         self.data: mujoco.MjData | None = None
         self.sensor: VoxelSensor | None = None
         self.episode: Episode | None = None
+        self.mode: ActionMode | None = None
         self._renderer: mujoco.Renderer | None = None
         self._render_model: mujoco.MjModel | None = None
         self._planner: GridPlanner | None = None
+        self._ended = False
 
     # -- episode -------------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         cfg = self.config
-        # an empty arena without movers has one layout only: it is built once and reused
+        # An empty arena without movers has one layout only: it is built once, from a generator of its
+        # own, so that the episode a seed gives does not depend on the env's history.
         if self.scene is None or not self._layout_is_fixed():
-            self.scene = build_scene(cfg.scene, self.np_random)
-            self._planner = GridPlanner(self.scene.occupied)
-            self.data = mujoco.MjData(self.scene.model)
-            self.sensor = VoxelSensor(self.scene.model, self.scene.grid, self.scene.occupied, self.scene.mover_geoms,
-                                      self.scene.uav_body, cfg.map)
+            rng = np.random.default_rng(0) if self._layout_is_fixed() else self.np_random
+            self._use_scene(build_scene(cfg.scene, rng))
         scene = self.scene
         self.sensor.reset()
         movers_start = scene.movers.reset()
@@ -89,42 +93,65 @@ class UavNavEnv(gym.Env):
         mujoco.mj_forward(scene.model, data)
         self._steps = 0
         self._path_length = 0.0
-        self._position = self.episode.start.copy()
-        self._distance = float(np.linalg.norm(self.episode.goal - self._position))
-        info = self._info(terms={name: 0.0 for name in rewards.TERMS}, success=False, collision="none")
-        info.pop("_reward")
+        self._ended = False
+        self._distance = float(np.linalg.norm(self.episode.goal - self.position))
+        _, info = self._info(terms={name: 0.0 for name in rewards.TERMS}, success=False, collision="none")
         return self._observation(), info
+
+    def _use_scene(self, scene: Scene) -> None:
+        cfg = self.config
+        self.scene = scene
+        self._planner = GridPlanner(scene.occupied)
+        self.data = mujoco.MjData(scene.model)
+        self.sensor = VoxelSensor(scene.model, scene.grid, scene.occupied, scene.mover_geoms, scene.uav_body, cfg.map)
+        self.mode = make_action_mode(cfg, scene.grid)
 
     def _layout_is_fixed(self) -> bool:
         return self.config.scene.kind == "empty" and self.config.scene.n_movers == 0
 
+    @property
+    def position(self) -> np.ndarray:
+        """The UAV's centre in world coordinates (m), read from its slide joints."""
+        return self.data.qpos[self.scene.uav_qpos].copy()
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """The UAV's velocity in m/s."""
+        return self.data.qvel[self.scene.uav_dof].copy()
+
+    def place_uav(self, position, velocity=(0.0, 0.0, 0.0)) -> None:
+        """Put the UAV at ``position`` with ``velocity`` (for tests and scripted starts); the goal stays."""
+        self.data.qpos[self.scene.uav_qpos] = np.asarray(position, dtype=np.float64)
+        self.data.qvel[self.scene.uav_dof] = np.asarray(velocity, dtype=np.float64)
+        mujoco.mj_forward(self.scene.model, self.data)
+        self._distance = float(np.linalg.norm(self.episode.goal - self.position))
+
     def step(self, action):
         if self.episode is None:
             raise RuntimeError("step() called before reset(): call env.reset() first")
-        command = to_command(self.config.action_mode, action)
-        scene, data, cfg = self.scene, self.data, self.config
-        v_max = cfg.scene.uav.max_speed
-        discrete = cfg.action_mode == "discrete"
-        if discrete:  # Eq. 1: P_{t+1} = P_t + dP on the voxel lattice, flown by the velocity servos
-            target = scene.grid.centre_of(scene.grid.index_of(self._position) + command.astype(int))
-        else:
-            data.ctrl[:3] = command * v_max
-        if len(scene.mover_mocap):
-            data.mocap_pos[scene.mover_mocap] = scene.movers.advance(cfg.control_period)
+        if self._ended:
+            raise RuntimeError("step() called after the episode terminated (success or collision): "
+                               "call env.reset() first")
+        mode, scene, data, cfg = self.mode, self.scene, self.data, self.config
+        command = mode.command(action)
+        start = self.position
+        mode.begin(command, start, self.velocity)
         collision = "none"
-        model = scene.model
-        qpos = scene.uav_qpos
-        for _ in range(cfg.substeps):
-            if discrete:
-                data.ctrl[:3] = np.clip(cfg.position_gain * (target - data.qpos[qpos]), -v_max, v_max)
+        model, qpos, dt = scene.model, scene.uav_qpos, model_timestep(scene)
+        movers = len(scene.mover_mocap) > 0
+        mover_every = max(1, int(round(MOVER_UPDATE / dt)))
+        for k in range(cfg.substeps):
+            if movers and k % mover_every == 0:
+                chunk = min(mover_every, cfg.substeps - k) * dt
+                data.mocap_pos[scene.mover_mocap] = scene.movers.advance(chunk)
+            data.ctrl[:3] = mode.control((k + 1) * dt, data.qpos[qpos])
             mujoco.mj_step(model, data)
             if data.ncon:
                 collision = self._collision_kind()
                 if collision != "none":
                     break
-        position = data.qpos[scene.uav_qpos].copy()
-        self._path_length += float(np.linalg.norm(position - self._position))
-        self._position = position
+        position = self.position
+        self._path_length += float(np.linalg.norm(position - start))
         previous, self._distance = self._distance, float(np.linalg.norm(self.episode.goal - position))
         collided = collision != "none"
         success = not collided and self._distance < cfg.goal_epsilon
@@ -136,9 +163,9 @@ class UavNavEnv(gym.Env):
             "step": rewards.step_term(command),
         }
         self._steps += 1
-        info = self._info(terms, success, collision)
-        reward = info.pop("_reward")
-        return self._observation(), reward, success or collided, False, info
+        self._ended = success or collided
+        reward, info = self._info(terms, success, collision)
+        return self._observation(), reward, self._ended, False, info
 
     def _collision_kind(self) -> str:
         scene, data = self.scene, self.data
@@ -151,16 +178,18 @@ class UavNavEnv(gym.Env):
         return "dynamic" if (kinds == KIND_DYNAMIC).any() else "static"
 
     def _observation(self) -> dict[str, np.ndarray]:
-        return {
+        obs = {
             "map": self.sensor.observe(self.data),
-            "goal": (self.episode.goal - self._position).astype(np.float32),
+            "goal": (self.episode.goal - self.position).astype(np.float32),
         }
+        if self.config.observe_velocity:
+            obs["velocity"] = self.velocity.astype(np.float32)
+        return obs
 
-    def _info(self, terms: dict[str, float], success: bool, collision: str) -> dict[str, Any]:
+    def _info(self, terms: dict[str, float], success: bool, collision: str) -> tuple[float, dict[str, Any]]:
         reward, scaled = self.config.reward.combine(terms)
-        return {
+        return reward, {
             **scaled,
-            "_reward": reward,
             "is_success": bool(success),
             "collision": collision,
             "distance_to_goal": self._distance,
@@ -191,3 +220,38 @@ class UavNavEnv(gym.Env):
     def close(self) -> None:
         self._close_renderer()
         super().close()
+
+    # -- copying -------------------------------------------------------------------------------------
+    def __getstate__(self) -> dict[str, Any]:
+        """Everything but the renderer (a GL context cannot be copied; a copy makes its own lazily)."""
+        state = self.__dict__.copy()
+        state["_renderer"] = None
+        state["_render_model"] = None
+        return state
+
+
+MOVER_UPDATE = 0.1
+"""Seconds between mover position updates within a step: a mover (at most ~1 m/s) jumps at most 0.1 m,
+less than the 0.4 m contact distance of a mover and the UAV, so it cannot pass through the UAV unseen."""
+
+
+def model_timestep(scene: Scene) -> float:
+    return float(scene.model.opt.timestep)
+
+
+def make_action_mode(config: EnvConfig, grid) -> ActionMode:
+    """The controller of ``config.action_mode`` on ``grid``, with the UAV's limits."""
+    uav = config.scene.uav
+    if config.action_mode == DISCRETE:
+        return DiscreteMoves(grid, uav.max_speed, config.move_time, config.position_gain,
+                             servo_lag=uav.mass / uav.velocity_gain)
+    return VelocityCommand(uav.max_speed)
+
+
+def make_env(permutation: str, preset: str | None = None, **overrides: Any) -> gym.Env:
+    """The one env recipe: a Table III permutation's ``UavNavEnv`` under its ``TimeLimit``.
+
+    ``preset`` ('ppo', 'dqn', 'ddpg') sets the algorithm's reward and action mode; ``overrides`` set any
+    EnvConfig field (an explicit ``reward`` or ``action_mode`` wins over the preset)."""
+    env = UavNavEnv(permutation=permutation, preset=preset, **overrides)
+    return gym.wrappers.TimeLimit(env, env.config.max_episode_steps)

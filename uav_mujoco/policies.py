@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .actions import direction_index
+from .actions import DISCRETE, direction_index
 
 
 def fly_episode(env, policy, seed: int | None = None, on_start=None) -> tuple[dict, float]:
@@ -46,7 +46,7 @@ class AStarFollower:
             self.reset()
         env = self.env
         position = env.data.qpos[env.scene.uav_qpos]
-        if env.config.action_mode == "discrete":
+        if env.config.action_mode == DISCRETE:
             here = env.scene.grid.index_of(position)
             matches = np.flatnonzero(np.all(self._cells == here, axis=1))
             if len(matches):
@@ -57,5 +57,5 @@ class AStarFollower:
                 np.linalg.norm(self._waypoints[self._next] - position) < self.reach:
             self._next += 1
         delta = self._waypoints[self._next] - position
-        gain = 1.0 / (env.config.scene.uav.max_speed * env.config.control_period)
+        gain = 1.0 / (env.config.scene.uav.max_speed * env.config.period)
         return np.clip(delta * gain, -1, 1).astype(np.float32)

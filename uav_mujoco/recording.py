@@ -191,7 +191,7 @@ def play_episode(env, policy: Callable, renderer: RolloutRenderer, seed: int,
     return frames, info
 
 
-def write_video(frames: Iterable[np.ndarray], path: str | Path, fps: int) -> Path:
+def write_video(frames: Iterable[np.ndarray], path: str | Path, fps: float) -> Path:
     """mp4 (libx264) or gif by the suffix of ``path``, written atomically."""
     path = Path(path)
     frames = list(frames)
@@ -228,19 +228,16 @@ def record_policy_video(policy: Callable, permutation: str, preset: dict, path: 
     rendering is unavailable, so that training never fails because of it."""
     import warnings
 
-    import gymnasium as gym
+    from .nav_env import make_env
 
-    from .env_config import permutation_config
-    from .nav_env import UavNavEnv
-
-    config = permutation_config(permutation, reward=preset["reward"], action_mode=preset["action_mode"])
-    env = gym.wrappers.TimeLimit(UavNavEnv(config), config.max_episode_steps)
+    env = make_env(permutation, reward=preset["reward"], action_mode=preset["action_mode"])
+    config = env.unwrapped.config
     try:
         with RolloutRenderer(env, 480, 360, camera) as renderer:
             frames = []
             for i in range(episodes):
                 frames += play_episode(env, policy, renderer, seed + i)[0]
-        return write_video(frames, path, fps=int(round(1 / config.control_period)))
+        return write_video(frames, path, fps=1.0 / config.period)
     except RenderingUnavailable as error:
         warnings.warn(f"no video recorded: {error}", RuntimeWarning, stacklevel=2)
         return None

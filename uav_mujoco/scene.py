@@ -59,6 +59,21 @@ class Scene:
     geom_kind: np.ndarray
     """Per geom: KIND_STATIC, KIND_DYNAMIC or KIND_NONE (visual geoms and the UAV itself)."""
 
+    def __getstate__(self) -> dict:
+        """Pickle and deepcopy support: an ``MjSpec`` cannot be pickled, so it travels as its MJCF text
+        and in-memory assets and is parsed again on load (the compiled model travels as it is)."""
+        state = self.__dict__.copy()
+        spec = state.pop("spec")
+        state["_spec_xml"] = spec.to_xml()
+        state["_spec_assets"] = {name: bytes(data) for name, data in spec.assets.items()}
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        state = dict(state)
+        xml, assets = state.pop("_spec_xml"), state.pop("_spec_assets")
+        state["spec"] = mujoco.MjSpec.from_string(xml, assets=assets)
+        self.__dict__.update(state)
+
 
 def build_scene(config: SceneConfig, rng: np.random.Generator) -> Scene:
     """Build and compile one random scene of ``config``; raises LayoutError if no connected layout is found."""

@@ -19,6 +19,10 @@ KIND_DEFAULTS = {
 COUNT_FIELDS = ("n_walls", "n_pillars", "n_floating", "n_tunnels")
 # Largest share of the arena floor that obstacle footprints (at their largest size) may cover.
 MAX_FOOTPRINT_SHARE = 0.3
+# Bounds that keep a scene's lattice and physics affordable; checked before anything is allocated.
+MAX_VOXELS = 1_000_000
+MIN_VOXEL_SIZE = 0.05
+TIMESTEP_RANGE = (0.001, 0.05)
 
 
 @dataclass(frozen=True)
@@ -87,7 +91,14 @@ class SceneConfig:
         check_vector(owner, "arena_size", self.arena_size)
         object.__setattr__(self, "arena_size", tuple(float(v) for v in self.arena_size))
         check_positive(owner, "voxel_size", self.voxel_size)
+        if self.voxel_size < MIN_VOXEL_SIZE:
+            fail(owner, "voxel_size", self.voxel_size, f"must be >= {MIN_VOXEL_SIZE:g} m")
         sx, sy, sz = self.arena_size
+        voxels = math.prod(math.ceil(side / self.voxel_size - 1e-9) for side in self.arena_size)
+        if voxels > MAX_VOXELS:
+            fail(owner, "arena_size", self.arena_size,
+                 f"with voxel_size={self.voxel_size:g} m the lattice would hold {voxels:,} voxels; at most "
+                 f"{MAX_VOXELS:,} are allowed: shrink the arena or use larger voxels")
         if min(sx, sy, sz) < 3 * self.voxel_size:
             fail(owner, "arena_size", self.arena_size, f"each side must be >= 3 voxels ({3 * self.voxel_size:g} m)")
         for name in COUNT_FIELDS:
@@ -101,6 +112,9 @@ class SceneConfig:
         check_positive(owner, "wall_thickness", self.wall_thickness)
         check_positive(owner, "mover_radius", self.mover_radius)
         check_positive(owner, "timestep", self.timestep)
+        if not TIMESTEP_RANGE[0] <= self.timestep <= TIMESTEP_RANGE[1]:
+            fail(owner, "timestep", self.timestep,
+                 f"must be in [{TIMESTEP_RANGE[0]:g}, {TIMESTEP_RANGE[1]:g}] s (implicitfast with stiff servos)")
         if self.wall_length_range[1] > 0.8 * min(sx, sy):
             fail(owner, "wall_length_range", self.wall_length_range,
                  f"high must be <= {0.8 * min(sx, sy):g} m (80 % of the arena side) so that routes around walls exist")

@@ -21,15 +21,14 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import VecNormalize
 
 from ..atomic import atomic_path, write_bytes_atomic
-from ..env_config import PERMUTATIONS, permutation_config
+from ..env_config import PERMUTATIONS
 from ..errors import ConfigError
-from ..nav_env import UavNavEnv
+from ..nav_env import make_env
 from .evaluation import EVAL_SEED_BASE, evaluate, model_policy
 from .factory import ALGORITHM_CLASSES, build_model, freeze_extractor, make_vec_env
 from .plots import plot_curves
@@ -38,7 +37,7 @@ from .presets import ALGORITHMS, load_preset, merge
 EVAL_COLUMNS = ["algorithm", "stage", "permutation", "timesteps", "stage_timesteps", "wall_time", "episodes",
                 "success_rate", "collision_rate", "static_collision_rate", "dynamic_collision_rate",
                 "timeout_rate", "mean_path_length", "mean_success_path_length", "mean_optimal_length", "spl",
-                "mean_return"]
+                "mean_return", "mean_steps"]
 
 
 @dataclass(frozen=True)
@@ -187,8 +186,7 @@ class AlgorithmRun:
 
     # -- evaluation and checkpoints ------------------------------------------------------------------
     def evaluate(self, model, venv, k: int, permutation: str, stage_start: int) -> dict:
-        config = permutation_config(permutation, reward=self.preset["reward"], action_mode=self.preset["action_mode"])
-        env = gym.wrappers.TimeLimit(UavNavEnv(config), config.max_episode_steps)
+        env = make_env(permutation, reward=self.preset["reward"], action_mode=self.preset["action_mode"])
         vecnorm = venv if isinstance(venv, VecNormalize) else None
         result = evaluate(model_policy(model, vecnorm), env, self.config.eval_episodes, EVAL_SEED_BASE)
         env.close()

@@ -32,19 +32,30 @@ class EvalResult:
     mean_optimal_length: float
     spl: float
     mean_return: float
+    mean_steps: float
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
 
 
+OUTCOMES = ("success", "static", "dynamic", "timeout")
+
+
+def outcome(info: dict) -> str:
+    """How an episode ended, from its last info: 'success', 'static' or 'dynamic' (collision), 'timeout'."""
+    if info["is_success"]:
+        return "success"
+    return info["collision"] if info["collision"] != "none" else "timeout"
+
+
 def evaluate(policy: Callable[[dict], np.ndarray], env: gym.Env, episodes: int,
              seed_base: int = EVAL_SEED_BASE, on_episode_start: Callable[[], None] | None = None) -> EvalResult:
     """Run ``episodes`` episodes of ``policy(obs) -> action`` on ``env`` (a TimeLimit-wrapped UavNavEnv)."""
-    outcomes, flown, optimal, returns = [], [], [], []
+    outcomes, flown, optimal, returns, steps = [], [], [], [], []
     for i in range(episodes):
         info, total = fly_episode(env, policy, seed_base + i, on_episode_start)
-        outcomes.append("success" if info["is_success"] else info["collision"] if info["collision"] != "none"
-                        else "timeout")
+        outcomes.append(outcome(info))
+        steps.append(info["steps"])
         flown.append(info["path_length"])
         optimal.append(info["optimal_path_length"])
         returns.append(total)
@@ -59,7 +70,8 @@ def evaluate(policy: Callable[[dict], np.ndarray], env: gym.Env, episodes: int,
         dynamic_collision_rate=rate("dynamic"), timeout_rate=rate("timeout"),
         mean_path_length=float(flown.mean()),
         mean_success_path_length=float(flown[success].mean()) if success.any() else float("nan"),
-        mean_optimal_length=float(optimal.mean()), spl=float(spl.mean()), mean_return=float(np.mean(returns)))
+        mean_optimal_length=float(optimal.mean()), spl=float(spl.mean()), mean_return=float(np.mean(returns)),
+        mean_steps=float(np.mean(steps)))
 
 
 def model_policy(model, vec_normalize=None) -> Callable[[dict], np.ndarray]:

@@ -7,6 +7,12 @@ its direction g / |g| and its length |g| / ``goal_scale``; the two are concatena
 first layers, so the first layer does not overlap its windows: a forward and backward pass over a
 1024-sample batch took 41 ms here, against 106-153 ms for two stride-2 padded layers (8 and 16
 channels) and several times more for a stride-1 first layer (benchmarks/bench_extractor.py).
+
+The patch convolution folds the UAV's whole neighbourhood into one patch, which hides what matters most
+for not flying into a wall, so the 27 voxels around the UAV (the centre 3x3x3 block, every channel) also
+go to the heads as raw bits (``neighbours=True``): a move into an occupied voxel is then one weight away
+from its consequence. Behaviour cloning of the A* follower on permutation 2 reached 0.79 success without
+them and 0.87 with them (one seed each).
 """
 from __future__ import annotations
 
@@ -24,10 +30,14 @@ class VoxelExtractor(BaseFeaturesExtractor):
     """Dict(map=(C, n, n, n) uint8, goal=(3,)) -> features (map_features + goal_features,)."""
 
     def __init__(self, observation_space: gym.spaces.Dict, channels: tuple[int, int] = (16, 32),
-                 patch: int = 3, map_features: int = 128, goal_features: int = 64, goal_scale: float = 5.0):
+                 patch: int = 3, map_features: int = 128, goal_features: int = 64, goal_scale: float = 5.0,
+                 neighbours: bool = True):
         map_space = observation_space["map"]
         in_channels, n = map_space.shape[0], map_space.shape[1]
-        super().__init__(observation_space, features_dim=map_features + goal_features)
+        extra = 27 * in_channels if neighbours else 0
+        super().__init__(observation_space, features_dim=map_features + goal_features + extra)
+        self.neighbours = neighbours
+        self._centre = n // 2
         c1, c2 = channels
         side = _conv_out(_conv_out(n, patch, patch, 0), 3, 2, 1)
         self.map_net = nn.Sequential(
@@ -46,4 +56,8 @@ class VoxelExtractor(BaseFeaturesExtractor):
         goal = observations["goal"].float()
         norm = goal.norm(dim=1, keepdim=True)
         goal_in = torch.cat([goal / self.goal_scale, goal / norm.clamp_min(1e-6), norm / self.goal_scale], dim=1)
-        return torch.cat([self.map_net(voxels), self.goal_net(goal_in)], dim=1)
+        parts = [self.map_net(voxels), self.goal_net(goal_in)]
+        if self.neighbours:
+            c = self._centre
+            parts.append(voxels[:, :, c - 1:c + 2, c - 1:c + 2, c - 1:c + 2].flatten(1))
+        return torch.cat(parts, dim=1)

@@ -11,8 +11,7 @@ from stable_baselines3.common.noise import OrnsteinUhlenbeckActionNoise
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
 from torch import nn
 
-from ..env_config import permutation_config
-from ..nav_env import UavNavEnv
+from ..nav_env import make_env
 from .extractor import VoxelExtractor
 
 
@@ -33,12 +32,9 @@ class DDPGTwoRates(DDPG):
 ALGORITHM_CLASSES = {"ppo": PPO, "dqn": DQN, "ddpg": DDPGTwoRates}
 
 
-def env_factory(permutation: str, preset: dict[str, Any], seed: int, max_episode_steps: int | None = None
-                ) -> Callable[[], gym.Env]:
+def env_factory(permutation: str, preset: dict[str, Any], seed: int) -> Callable[[], gym.Env]:
     def make() -> gym.Env:
-        config = permutation_config(permutation, reward=preset["reward"], action_mode=preset["action_mode"])
-        env = UavNavEnv(config)
-        env = gym.wrappers.TimeLimit(env, max_episode_steps or config.max_episode_steps)
+        env = make_env(permutation, reward=preset["reward"], action_mode=preset["action_mode"])
         env.reset(seed=seed)
         return gym.wrappers.RecordEpisodeStatistics(env)
     return make
@@ -46,13 +42,15 @@ def env_factory(permutation: str, preset: dict[str, Any], seed: int, max_episode
 
 def make_vec_env(permutation: str, preset: dict[str, Any], seed: int, n_envs: int | None = None,
                  vec: str = "dummy") -> VecEnv:
-    """Training envs of a permutation (VecNormalize on the goal for PPO as the preset asks)."""
+    """Training envs of a permutation (VecNormalize on the reward where the preset asks, as for PPO)."""
     n = n_envs or preset["n_envs"]
     fns = [env_factory(permutation, preset, seed + 1000 * i) for i in range(n)]
     venv = SubprocVecEnv(fns) if vec == "subproc" and n > 1 else DummyVecEnv(fns)
     venv.seed(seed)
     if preset.get("vec_normalize"):
-        venv = VecNormalize(venv, norm_obs=True, norm_obs_keys=["goal"], norm_reward=True,
+        # the reward only: the extractor scales the goal itself, and a per-axis running normalisation of
+        # g bent the direction g/|g| it computes by a median 36 degrees within 1 m of the goal
+        venv = VecNormalize(venv, norm_obs=False, norm_reward=True,
                             gamma=preset["hyperparameters"].get("gamma", 0.99))
     return venv
 

@@ -3,7 +3,6 @@
 
   <option timestep="0.02" integrator="implicitfast"/>
 
-  <size nkey="1"/>
 
   <visual>
     <global offwidth="1280" offheight="960"/>

@@ -1,0 +1,234 @@
+"""Env fidelity and safety: Eq. 1 moves that land at rest, velocity observation, copies, seeds, strict input."""
+from __future__ import annotations
+
+import copy
+import pickle
+import warnings
+from pathlib import Path
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+
+from uav_mujoco import ENV_IDS, ConfigError, EnvConfig, SceneConfig, UavNavEnv, permutation_config
+from uav_mujoco.actions import DIRECTIONS, HOVER
+from uav_mujoco.moves import MoveTrajectory
+from uav_mujoco.rewards import REWARD_PRESETS
+
+ASSETS = Path(__file__).resolve().parent.parent / "assets"
+
+
+def _free(env, index) -> bool:
+    grid = env.scene.grid
+    return bool(grid.contains_index(index)) and not env.scene.occupied[tuple(index)]
+
+
+@pytest.mark.parametrize("permutation", ["perm1", "perm2"])
+def test_every_discrete_step_lands_on_its_target_voxel_at_rest(permutation):
+    """Long random sequences: each non-colliding step ends within 3 cm of P_t + dP's centre, below 0.1 m/s."""
+    env = UavNavEnv(permutation=permutation)
+    rng = np.random.default_rng(1)
+    errors, speeds, steps = [], [], 0
+    for episode in range(12):
+        env.reset(seed=episode)
+        for _ in range(40):
+            here = env.scene.grid.index_of(env.position)
+            action = int(rng.integers(27))
+            target_index = here + DIRECTIONS[action].astype(int)
+            if not _free(env, target_index):
+                continue  # a move into an occupied voxel ends in a collision, checked elsewhere
+            _, _, terminated, _, info = env.step(action)
+            if info["collision"] != "none":
+                break
+            target = env.scene.grid.centre_of(target_index)
+            errors.append(np.linalg.norm(env.position - target))
+            speeds.append(np.linalg.norm(env.velocity))
+            steps += 1
+            if terminated:
+                break
+    assert steps > 300
+    assert max(errors) < 0.03, f"largest landing error {max(errors):.3f} m"
+    assert max(speeds) < 0.1, f"largest end-of-step speed {max(speeds):.3f} m/s"
+
+
+def test_a_discrete_step_starting_in_motion_still_lands():
+    env = UavNavEnv(permutation="perm1")
+    env.reset(seed=0)
+    env.place_uav([0.25, 0.25, 2.25], velocity=[1.5, -1.0, 0.5])
+    env.step(HOVER)
+    assert np.linalg.norm(env.position - [0.25, 0.25, 2.25]) < 0.03
+    assert np.linalg.norm(env.velocity) < 0.1
+
+
+def test_the_move_stays_within_the_force_limit_from_rest():
+    uav = SceneConfig().uav
+    cfg = EnvConfig()
+    trajectory = MoveTrajectory(np.zeros(3), np.zeros(3), np.full(3, 0.5), cfg.move_time)
+    peak = max(np.abs(trajectory.at(t)[2]).max() for t in np.linspace(0, cfg.move_time, 200))
+    assert peak <= uav.max_acceleration
+    end = trajectory.at(cfg.move_time)
+    assert np.allclose(end[0], 0.5) and np.allclose(end[1], 0) and np.allclose(end[2], 0)
+
+
+def test_continuous_mode_keeps_its_period_and_the_velocity_command():
+    env = UavNavEnv(permutation="perm1", preset="ddpg")
+    assert env.config.period == pytest.approx(0.2) and UavNavEnv(permutation="perm1").config.period == 0.4
+    env.reset(seed=0)
+    env.step(np.array([0.5, 0.0, 0.0]))
+    assert env.data.ctrl[0] == pytest.approx(0.5 * env.config.scene.uav.max_speed)
+
+
+def test_velocity_observation_is_optional():
+    assert "velocity" not in UavNavEnv(permutation="perm1").observation_space.spaces
+    env = UavNavEnv(permutation="perm1", action_mode="continuous", observe_velocity=True)
+    obs, _ = env.reset(seed=0)
+    assert obs["velocity"].dtype == np.float32 and np.allclose(obs["velocity"], 0)
+    obs, *_ = env.step(np.array([1.0, 0.0, 0.0]))
+    assert obs in env.observation_space
+    assert obs["velocity"][0] > 1.0 and np.allclose(obs["velocity"], env.velocity, atol=1e-6)
+
+
+@pytest.mark.parametrize("permutation", ["perm1", "perm4"])
+def test_envs_copy_and_pickle_at_any_point_and_step_on_identically(permutation):
+    env = UavNavEnv(permutation=permutation)
+    copies = [copy.deepcopy(env), pickle.loads(pickle.dumps(env))]  # before reset
+    env.reset(seed=5)
+    for c in copies:
+        c.reset(seed=5)
+    env.step(HOVER)
+    for c in copies:
+        c.step(HOVER)
+    copies += [copy.deepcopy(env), pickle.loads(pickle.dumps(env))]  # mid-episode
+    rng = np.random.default_rng(0)
+    for _ in range(8):
+        action = int(rng.integers(27))
+        expected = env.step(action)
+        for c in copies:
+            got = c.step(action)
+            assert np.array_equal(got[0]["map"], expected[0]["map"])
+            assert np.array_equal(got[0]["goal"], expected[0]["goal"])
+            assert got[1:4] == expected[1:4]
+        if expected[2]:
+            break
+
+
+def test_async_vector_env_with_spawn_start():
+    envs = gym.vector.AsyncVectorEnv([lambda: UavNavEnv(permutation="perm2")] * 2, context="spawn")
+    try:
+        obs, _ = envs.reset(seed=[0, 1])
+        assert obs["map"].shape[0] == 2
+        envs.step(np.array([HOVER, HOVER]))
+    finally:
+        envs.close()
+
+
+@pytest.mark.parametrize("name", sorted(ENV_IDS))
+def test_same_seed_same_episode_whatever_the_history(name):
+    used = gym.make(ENV_IDS[name])
+    used.reset(seed=123)
+    used.reset(seed=7)
+    used.step(HOVER)
+    fresh = gym.make(ENV_IDS[name])
+    a, info_a = used.reset(seed=42)
+    b, info_b = fresh.reset(seed=42)
+    assert np.array_equal(a["map"], b["map"]) and np.array_equal(a["goal"], b["goal"])
+    assert np.array_equal(used.unwrapped.position, fresh.unwrapped.position)
+    assert info_a["optimal_path_length"] == info_b["optimal_path_length"]
+
+
+def test_step_after_the_end_raises():
+    env = UavNavEnv(permutation="perm1")
+    env.reset(seed=0)
+    env.place_uav(env.episode.goal)  # at the goal: the next step succeeds
+    _, _, terminated, _, info = env.step(HOVER)
+    assert terminated and info["is_success"]
+    with pytest.raises(RuntimeError, match="after the episode terminated.*reset"):
+        env.step(HOVER)
+    env.reset(seed=1)
+    env.step(HOVER)
+
+
+@pytest.mark.parametrize("action", [True, np.bool_(False), "22", [[22]], 3.0, np.float32(4), None, 27, -1,
+                                    np.array([1, 2]), np.array([[3]])])
+def test_bad_discrete_actions_are_refused(action):
+    env = UavNavEnv(permutation="perm1")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action=.* is invalid: .*integer in \[0, 26\]"):
+        env.step(action)
+
+
+@pytest.mark.parametrize("action", [3, np.int64(22), np.array(22), np.array([22], dtype=np.int32)])
+def test_integer_discrete_actions_are_taken(action):
+    env = UavNavEnv(permutation="perm1")
+    env.reset(seed=0)
+    env.step(action)
+
+
+@pytest.mark.parametrize("action", ["abc", None, [True, False, True], [1.0, 2.0], [np.nan, 0, 0], {"a": 1}])
+def test_bad_continuous_actions_are_refused(action):
+    env = UavNavEnv(permutation="perm1", action_mode="continuous")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action=.* is invalid: .*3 numbers"):
+        env.step(action)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(arena_size=(1000.0, 1000.0, 100.0)), r"SceneConfig\.arena_size=.*voxels; at most 1,000,000"),
+    (dict(voxel_size=0.01), r"SceneConfig\.voxel_size=0.01 is invalid: must be >= 0.05"),
+    (dict(timestep=1e-5), r"SceneConfig\.timestep=1e-05 is invalid: must be in \[0.001, 0.05\]"),
+])
+def test_lattice_and_timestep_are_bounded_before_allocation(kwargs, message):
+    with pytest.raises(ConfigError, match=message):
+        SceneConfig(**kwargs)
+
+
+def test_too_many_substeps_are_refused():
+    with pytest.raises(ConfigError, match=r"EnvConfig\.control_period=4.0 is invalid: needs 4000 physics steps"):
+        EnvConfig(scene=SceneConfig(timestep=0.001), control_period=4.0)
+
+
+@pytest.mark.parametrize("preset, mode", [("ppo", "discrete"), ("dqn", "discrete"), ("ddpg", "continuous")])
+def test_a_preset_sets_table_one_reward_and_the_action_space(preset, mode):
+    env = gym.make(ENV_IDS["perm2"], preset=preset)
+    assert env.unwrapped.config.reward == REWARD_PRESETS[preset]
+    assert env.unwrapped.config.action_mode == mode
+    expected = gym.spaces.Discrete(27) if mode == "discrete" else gym.spaces.Box(-1, 1, (3,), np.float32)
+    assert env.action_space == expected
+    assert permutation_config("perm2", preset="ddpg", reward="dqn").reward == REWARD_PRESETS["dqn"]
+    with pytest.raises(ConfigError, match=r"EnvConfig\.preset='sac' is invalid: must be one of 'ppo', 'dqn', 'ddpg'"):
+        gym.make(ENV_IDS["perm2"], preset="sac")
+
+
+def _fly_in_host(model, name_prefix: str) -> None:
+    data = mujoco.MjData(model)
+    key = model.key(f"{name_prefix}hover").id
+    mujoco.mj_resetDataKeyframe(model, data, key)
+    assert data.qpos[2] == pytest.approx(1.0)
+    data.ctrl[:] = [1.0, 0.0, 0.0]
+    for _ in range(50):  # 1 s at 20 ms
+        mujoco.mj_step(model, data)
+    assert data.qvel[0] == pytest.approx(1.0, abs=1e-2) and data.qpos[0] > 0.8
+    assert abs(data.qpos[2] - 1.0) < 1e-3 and not data.warning.number.any()
+
+
+def test_uav_model_can_be_included_from_another_folder(tmp_path):
+    host = tmp_path / "world.xml"
+    host.write_text(f'''<mujoco><option timestep="0.02" integrator="implicitfast"/>
+      <worldbody><geom name="ground" type="plane" size="5 5 0.1" pos="0 0 -1"/></worldbody>
+      <include file="{ASSETS / 'uav' / 'uav.xml'}"/></mujoco>''')
+    model = mujoco.MjModel.from_xml_path(str(host))
+    _fly_in_host(model, "")
+
+
+def test_uav_model_attaches_without_warnings():
+    host = mujoco.MjSpec.from_string('<mujoco><worldbody><geom type="plane" size="5 5 0.1" pos="0 0 -1"/>'
+                                     '</worldbody></mujoco>')
+    host.option.timestep = 0.02
+    host.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    uav = mujoco.MjSpec.from_file(str(ASSETS / "uav" / "uav.xml"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        host.worldbody.add_frame(pos=[0, 0, 0]).attach_body(uav.body("uav"), "uav1-", "")
+        model = host.compile()
+    _fly_in_host(model, "uav1-")

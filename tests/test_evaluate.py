@@ -1,0 +1,98 @@
+"""The evaluation CLI and its parts: baselines with known results, model loading, bad arguments."""
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from uav_mujoco.agents.evaluation import evaluate, outcome
+from uav_mujoco.agents.factory import build_model, make_vec_env
+from uav_mujoco.agents.loading import export_policy, infer_algorithm, load_model, save_model, vecnormalize_path
+from uav_mujoco.agents.presets import load_preset
+from uav_mujoco.baselines import make_baseline
+from uav_mujoco.nav_env import make_env
+
+ROOT = Path(__file__).resolve().parent.parent
+_spec = importlib.util.spec_from_file_location("evaluate_cli", ROOT / "training" / "evaluate.py")
+evaluate_cli = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(evaluate_cli)
+
+
+@pytest.mark.parametrize("permutation", ["perm1", "perm2"])
+def test_astar_follower_always_succeeds_without_movers(permutation):
+    env = make_env(permutation)
+    policy = make_baseline("astar", env)
+    result = evaluate(policy, env, 15, seed_base=5_000_000, on_episode_start=policy.reset)
+    assert result.success_rate == 1.0 and result.spl == pytest.approx(1.0, abs=0.01)  # lands within 3 cm
+    assert result.mean_steps == pytest.approx(result.mean_optimal_length / 0.5, rel=0.35)
+
+
+def test_greedy_succeeds_in_the_empty_arena_and_random_never_does():
+    env = make_env("perm1")
+    greedy = evaluate(make_baseline("greedy", env), env, 10, seed_base=5_000_000)
+    assert greedy.success_rate == 1.0
+    random = evaluate(make_baseline("random", env, seed=0), env, 10, seed_base=5_000_000)
+    assert random.success_rate == 0.0 and random.collision_rate + random.timeout_rate == 1.0
+
+
+def test_local_astar_sees_only_the_observation_and_beats_greedy_on_perm2():
+    env = make_env("perm2")
+    local = evaluate(make_baseline("local-astar", env), env, 20, seed_base=5_000_000)
+    greedy = evaluate(make_baseline("greedy", env), env, 20, seed_base=5_000_000)
+    assert local.success_rate >= 0.95 and local.success_rate > greedy.success_rate
+
+
+def test_outcome_classification():
+    assert outcome({"is_success": True, "collision": "none"}) == "success"
+    assert outcome({"is_success": False, "collision": "dynamic"}) == "dynamic"
+    assert outcome({"is_success": False, "collision": "none"}) == "timeout"
+
+
+@pytest.mark.parametrize("algorithm", ["ppo", "dqn"])
+def test_models_load_with_and_without_vecnormalize(tmp_path, algorithm):
+    preset = load_preset(algorithm)
+    preset["hyperparameters"].update({"n_steps": 32, "batch_size": 32} if algorithm == "ppo" else
+                                     {"learning_starts": 10, "buffer_size": 200, "batch_size": 16})
+    venv = make_vec_env("perm1", preset, seed=0, n_envs=1)
+    model = build_model(preset, venv, seed=0)
+    model.learn(64)
+    path = tmp_path / "m.zip"
+    save_model(model, path, venv)
+    assert vecnormalize_path(path).exists() == (algorithm == "ppo")
+    assert infer_algorithm(path) == algorithm
+    folder = export_policy(path, tmp_path / "policy", {"algorithm": algorithm})
+    loaded = load_model(folder, env_fn=lambda: make_env("perm1"))
+    assert loaded.algorithm == algorithm and (loaded.vec_normalize is not None) == (algorithm == "ppo")
+    out = tmp_path / "table"
+    assert evaluate_cli.main(["--model", str(folder), "--baselines", "greedy", "--permutations", "perm1",
+                              "--episodes", "2", "--out", str(out)]) == 0
+    rows = json.loads(out.with_suffix(".json").read_text())["rows"]
+    assert [r["policy"] for r in rows] == ["policy", "greedy"] and rows[1]["success_rate"] == 1.0
+    assert out.with_suffix(".csv").read_text().startswith("policy,permutation,")
+    obs, _ = make_env("perm1").reset(seed=0)
+    action, _ = loaded.model.predict({k: v[None] for k, v in obs.items()}, deterministic=True)
+    assert np.asarray(action).shape[0] == 1
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--baselines", "astar", "--permutations", "perm9"], "--permutations='perm9' is invalid: valid values are perm1"),
+    (["--baselines", "dijkstra"], "--baselines='dijkstra' is invalid: valid values are astar, local-astar, greedy"),
+    ([], "nothing to evaluate"),
+    (["--baselines", "greedy", "--episodes", "0"], "--episodes=0 is invalid"),
+    (["--model", "no/such/model.zip"], "--model='no/such/model.zip' is invalid: no such file"),
+])
+def test_bad_arguments_are_refused_with_the_valid_values(argv, message, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        evaluate_cli.parse_args(argv)
+    assert exit_info.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_an_unreadable_model_is_a_clear_error(tmp_path, capsys):
+    bad = tmp_path / "broken.zip"
+    bad.write_bytes(b"not a zip")
+    assert evaluate_cli.main(["--model", str(bad), "--permutations", "perm1", "--episodes", "1"]) == 2
+    assert "not a readable SB3 model zip" in capsys.readouterr().err

@@ -1,0 +1,105 @@
+"""Saving and loading trained models: the one place that knows the files a model consists of.
+
+A saved model is ``NAME.zip`` (SB3) plus, for algorithms trained under ``VecNormalize``,
+``NAME_vecnormalize.pkl`` beside it. A *policy folder* (``results/policies/<algo>/``) holds
+``model.zip`` (+ ``model_vecnormalize.pkl``) and ``policy.json`` (algorithm, permutation, command).
+"""
+from __future__ import annotations
+
+import json
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+from ..atomic import atomic_path, write_bytes_atomic
+from .factory import ALGORITHM_CLASSES
+
+POLICY_FILE = "policy.json"
+MODEL_FILE = "model.zip"
+
+
+def vecnormalize_path(model_path: str | Path) -> Path:
+    """Where the VecNormalize statistics of the model saved at ``model_path`` live."""
+    path = Path(model_path)
+    return path.with_name(path.stem + "_vecnormalize.pkl")
+
+
+def save_model(model, path: str | Path, venv=None) -> None:
+    """Write ``model`` (and ``venv``'s statistics when it is a VecNormalize) atomically."""
+    path = Path(path)
+    with atomic_path(path, suffix=".zip") as tmp:
+        model.save(tmp)
+    if isinstance(venv, VecNormalize):
+        with atomic_path(vecnormalize_path(path)) as tmp:
+            venv.save(tmp)
+
+
+def infer_algorithm(path: str | Path) -> str:
+    """'ppo', 'dqn' or 'ddpg' from the policy class recorded in an SB3 zip."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            data = json.loads(archive.read("data"))
+    except (OSError, KeyError, zipfile.BadZipFile, json.JSONDecodeError) as error:
+        raise ValueError(f"model={str(path)!r} is invalid: not a readable SB3 model zip ({error})") from None
+    module = str(data.get("policy_class", {}).get("__module__", ""))
+    for marker, algorithm in (("dqn", "dqn"), ("td3", "ddpg"), ("common.policies", "ppo")):
+        if marker in module:
+            return algorithm
+    raise ValueError(f"model={str(path)!r}: cannot tell its algorithm from policy module {module!r}; "
+                     f"pass the algorithm (one of {', '.join(ALGORITHM_CLASSES)})")
+
+
+@dataclass
+class LoadedModel:
+    algorithm: str
+    model: object
+    vec_normalize: VecNormalize | None
+    path: Path
+    meta: dict
+
+
+def resolve_model_path(path: str | Path) -> Path:
+    """A model zip itself, or the ``model.zip`` of a policy folder."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / MODEL_FILE
+    if not path.exists():
+        raise ValueError(f"model={str(path)!r} is invalid: no such file (give a model .zip or a policy folder "
+                         f"holding {MODEL_FILE})")
+    return path
+
+
+def load_model(path: str | Path, algorithm: str | None = None, env_fn=None) -> LoadedModel:
+    """Load a model zip or a policy folder, with its VecNormalize statistics where it has them.
+
+    ``env_fn`` builds one env for the statistics' wrapper (needed only when the model has them)."""
+    path = resolve_model_path(path)
+    meta_path = path.parent / POLICY_FILE
+    meta = json.loads(meta_path.read_text()) if path.name == MODEL_FILE and meta_path.exists() else {}
+    algorithm = algorithm or meta.get("algorithm") or infer_algorithm(path)
+    if algorithm not in ALGORITHM_CLASSES:
+        raise ValueError(f"algorithm={algorithm!r} is invalid: must be one of {', '.join(ALGORITHM_CLASSES)}")
+    model = ALGORITHM_CLASSES[algorithm].load(path, device="cpu")
+    stats = vecnormalize_path(path)
+    vec_normalize = None
+    if stats.exists():
+        if env_fn is None:
+            raise ValueError(f"model={str(path)!r} has VecNormalize statistics: pass env_fn to load them")
+        vec_normalize = VecNormalize.load(str(stats), DummyVecEnv([env_fn]))
+        vec_normalize.training = False
+        vec_normalize.norm_reward = False
+    return LoadedModel(algorithm, model, vec_normalize, path, meta)
+
+
+def export_policy(model_path: str | Path, folder: str | Path, meta: dict) -> Path:
+    """Copy a trained model (and its statistics) into a policy folder with ``policy.json``."""
+    source, folder = Path(model_path), Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    write_bytes_atomic(folder / MODEL_FILE, source.read_bytes())
+    stats = vecnormalize_path(source)
+    if stats.exists():
+        write_bytes_atomic(vecnormalize_path(folder / MODEL_FILE), stats.read_bytes())
+    write_bytes_atomic(folder / POLICY_FILE, json.dumps(meta, indent=2, sort_keys=True).encode())
+    return folder
