@@ -53,7 +53,7 @@ def main() -> None:
             scratch = mujoco.MjData(model)
             scratch.qpos[:] = data.qpos
             scratch.mocap_pos[:] = data.mocap_pos
-            rows["perm6: physics, 10 substeps"] = median_ms(lambda: mujoco.mj_step(model, scratch, env.config.substeps), 3000)
+            rows["perm6: physics, all substeps"] = median_ms(lambda: mujoco.mj_step(model, scratch, env.config.substeps), 3000)
             centres = env.scene.grid.centre_of(
                 sensor.window_origin_index(data.xpos[env.scene.uav_body]) + np.argwhere(np.ones((15, 15, 15))))
             origin = data.xpos[env.scene.uav_body].copy()
@@ -65,7 +65,7 @@ def main() -> None:
                                            None, len(centres), -1.0), 300)
     step = rows["perm6: step"]
     rows["perm6: steps/s"] = 1000.0 / step
-    rows["perm6: share physics %"] = 100 * rows["perm6: physics, 10 substeps"] / step
+    rows["perm6: share physics %"] = 100 * rows["perm6: physics, all substeps"] / step
     rows["perm6: share map %"] = 100 * rows["perm6: map build alone"] / step
     rows["perm6: share rest %"] = 100 - rows["perm6: share physics %"] - rows["perm6: share map %"]
     rows["map build / multiRay reference"] = rows["perm6: map build alone"] / rows[

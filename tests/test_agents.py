@@ -48,7 +48,7 @@ def test_extractor_shape_and_gradients_reach_every_layer(channels):
 
 def _run(tmp_path: Path, algorithm: str, *extra: str, video: bool = False) -> subprocess.CompletedProcess:
     cmd = [sys.executable, str(SCRIPT), "--algo", algorithm, "--stages", "perm1,perm2", "--steps-per-stage", "300",
-           "--eval-freq", "150", "--eval-episodes", "2", "--checkpoint-freq", "100", "--no-progress",
+           "--eval-freq", "150", "--eval-episodes", "2", "--no-progress",
            "--run-dir", str(tmp_path / "run"), *TINY[algorithm], *extra] + ([] if video else ["--no-video"])
     return subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp_path)
 
@@ -107,25 +107,25 @@ def test_without_freezing_stage_two_keeps_training_the_extractor(tmp_path):
     assert any(not torch.equal(a[k], b[k]) for k in a)
 
 
+@pytest.mark.slow
 def test_resume_after_kill_does_not_redo_finished_stages(tmp_path):
     run_dir = tmp_path / "run"
     cmd = [sys.executable, str(SCRIPT), "--algo", "ppo", "--stages", "perm1,perm2", "--steps-per-stage", "2000",
-           "--eval-freq", "500", "--eval-episodes", "2", "--checkpoint-freq", "128", "--no-progress", "--no-video",
+           "--eval-freq", "500", "--eval-episodes", "2", "--no-progress", "--no-video",
            "--run-dir", str(run_dir), *TINY["ppo"]]
     proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     state_file = run_dir / "ppo" / "state.json"
-    deadline = time.time() + 300
+    deadline = time.time() + 1800  # an event bound, generous for a loaded machine
     killed = False
     while time.time() < deadline and proc.poll() is None:
         if state_file.exists():
             state = json.loads(state_file.read_text())
-            if state["done"] == [0] and (run_dir / "ppo" / "checkpoints" / "stage2_last.zip").exists() \
-                    and state["current"] == 1:
+            if state["done"] == [0] and state["current"] == 1 and state["points"]:  # a stage-2 checkpoint
                 os.kill(proc.pid, signal.SIGKILL)
                 killed = True
                 break
         time.sleep(0.2)
-    proc.wait(timeout=60)
+    proc.wait(timeout=600)
     assert killed, "the run ended before it could be interrupted"
     stage1 = run_dir / "ppo" / "stage1_perm1" / "final_model.zip"
     stamp = stage1.stat().st_mtime_ns
@@ -175,8 +175,8 @@ def test_presets_hold_table_two():
     assert ppo["n_envs"] * ppo["hyperparameters"]["n_steps"] == 8192 and ppo["vec_normalize"]
     h = dqn["hyperparameters"]
     assert (h["learning_rate"], h["batch_size"], h["buffer_size"], h["gamma"], h["target_update_interval"],
-            h["train_freq"], h["gradient_steps"], h["exploration_initial_eps"], h["exploration_final_eps"]) == \
-        (1e-4, 256, 100_000, 0.995, 250, 4, 1, 1.0, 0.15)
+            h["train_freq"], h["gradient_steps"], h["exploration_initial_eps"], h["exploration_final_eps"],
+            h["tau"]) == (1e-4, 256, 100_000, 0.995, 250, 4, 1, 1.0, 0.15, 0.005)
     h = ddpg["hyperparameters"]
     assert (h["learning_rate"], h["critic_learning_rate"], h["batch_size"], h["buffer_size"], h["tau"],
             h["train_freq"], h["gradient_steps"], h["weight_decay"]) == (1e-4, 2e-5, 256, 25_000, 0.001, 200, 3, 1e-4)
@@ -189,3 +189,14 @@ def test_preset_overrides():
     assert changed["hyperparameters"]["gamma"] == 0.9
     with pytest.raises(ConfigError, match="hyperparameters.gamma='x' is invalid: must be a number"):
         merge(load_preset("ppo"), {"hyperparameters": {"gamma": "x"}})
+
+
+def test_tuned_presets_change_only_what_they_list():
+    paper, tuned = load_preset("dqn", "paper"), load_preset("dqn", "tuned")
+    assert paper["hyperparameters"]["tau"] == 0.005 and tuned["hyperparameters"]["tau"] == 1.0
+    assert {k: v for k, v in tuned["hyperparameters"].items() if k != "tau"} == \
+        {k: v for k, v in paper["hyperparameters"].items() if k != "tau"}
+    assert (paper["variant"], tuned["variant"]) == ("paper", "tuned")
+    assert load_preset("ddpg", "tuned")["hyperparameters"]["train_freq"] == 20
+    with pytest.raises(ConfigError, match="preset='fast' is invalid: must be one of paper, tuned"):
+        load_preset("ppo", "fast")

@@ -145,9 +145,9 @@ def test_record_cli_without_gl_exits_with_the_clear_error(tmp_path):
 def test_curriculum_video_is_skipped_when_rendering_is_unavailable(monkeypatch, tmp_path):
     from uav_mujoco import gl, recording
     monkeypatch.setattr(gl, "_failure", ("bogus", RuntimeError("simulated")))
-    preset = {"reward": "ppo", "action_mode": "discrete"}
+    from uav_mujoco.nav_env import make_env
     with pytest.warns(RuntimeWarning, match="no video recorded"):
-        assert recording.record_policy_video(lambda obs: 13, "perm1", preset, tmp_path / "v.mp4", seed=0) is None
+        assert recording.record_policy_video(lambda obs: 13, make_env("perm1"), tmp_path / "v.mp4", seed=0) is None
 
 
 def test_gymnasium_record_video_wrapper_works(tmp_path):

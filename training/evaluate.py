@@ -84,14 +84,15 @@ def policies(args):
     from uav_mujoco.agents.loading import load_model, resolve_model_path
     from uav_mujoco.baselines import make_baseline
     from uav_mujoco.nav_env import make_env
+    from uav_mujoco.sensor import MapConfig
 
     out = []
     for path in args.model:
         def factory(permutation, path=path):
-            probe = load_model(path, args.algo, env_fn=lambda: make_env(permutation))
-            preset = {"ppo": "ppo", "dqn": "dqn", "ddpg": "ddpg"}[probe.algorithm]
-            env = make_env(permutation, preset=preset)
-            return env, model_policy(probe.model, probe.vec_normalize), None
+            loaded = load_model(path, args.algo, env_fn=lambda: make_env(permutation))
+            channels = tuple(loaded.meta.get("map_channels", ("occupancy",)))
+            env = make_env(permutation, preset=loaded.algorithm, map=MapConfig(channels=channels))
+            return env, model_policy(loaded.model, loaded.vec_normalize), None
         out.append((f"{Path(resolve_model_path(path)).parent.name}/{Path(path).stem}"
                     if Path(path).is_file() else Path(path).name, factory))
     for name in args.baselines:

@@ -49,7 +49,9 @@ def parser() -> argparse.ArgumentParser:
                    help="DummyVecEnv or SubprocVecEnv for the parallel envs")
     p.add_argument("--eval-freq", type=int, default=5_000, help="env steps between evaluations")
     p.add_argument("--eval-episodes", type=int, default=20)
-    p.add_argument("--checkpoint-freq", type=int, default=10_000)
+    p.add_argument("--preset", choices=("paper", "tuned"), default="tuned",
+                   help="hyperparameter presets: 'paper' (Table II exactly) or 'tuned' (what learns here; "
+                        "each uav_mujoco/agents/presets/<algo>_tuned.toml lists its changes)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a preset value, e.g. hyperparameters.gamma=0.99 or dqn.n_envs=2")
     p.add_argument("--config", type=Path, help="TOML file of overrides ([ppo], [dqn], [ddpg] or top level)")
@@ -87,15 +89,98 @@ def build_config(args: argparse.Namespace, p: argparse.ArgumentParser):
                 _deep_update(changes_by_algo[key], change[key])
             else:
                 _deep_update(changes_all, change)
-        presets = resolve_presets(algorithms, changes_all, changes_by_algo)
+        presets = resolve_presets(algorithms, changes_all, changes_by_algo, args.preset)
         return RunConfig(algorithms=tuple(algorithms), stages=tuple(s.strip() for s in args.stages.split(",")),
                          steps_per_stage=args.steps_per_stage, advance_threshold=args.advance_threshold,
                          start_stage=args.start_stage, freeze_extractor=args.freeze_extractor, seed=args.seed,
                          n_envs=args.n_envs, vec=args.vec, eval_freq=args.eval_freq,
-                         eval_episodes=args.eval_episodes, checkpoint_freq=args.checkpoint_freq,
+                         eval_episodes=args.eval_episodes,
                          presets=presets, record_video=not args.no_video)
     except (ConfigError, tomllib.TOMLDecodeError) as error:
         p.error(str(error))
+
+
+RESUMABLE_FLAGS = ("--resume", "--no-progress", "--no-video", "--torch-threads")
+"""Flags that may be given with --resume; every other flag must match the stored run or is refused."""
+FIELD_OF_FLAG = {"--algo": "algorithms", "--stages": "stages", "--steps-per-stage": "steps_per_stage",
+                 "--advance-threshold": "advance_threshold", "--start-stage": "start_stage",
+                 "--freeze-extractor": "freeze_extractor", "--seed": "seed", "--n-envs": "n_envs", "--vec": "vec",
+                 "--eval-freq": "eval_freq", "--eval-episodes": "eval_episodes",
+                 "--preset": "presets", "--set": "presets", "--config": "presets"}
+
+
+def given_flags(argv: list[str]) -> list[str]:
+    return sorted({a.split("=", 1)[0] for a in argv if a.startswith("--")})
+
+
+def resume_config(args: argparse.Namespace, argv: list[str], p: argparse.ArgumentParser):
+    """The stored RunConfig of ``--resume``; flags that contradict it are refused, naming stored values."""
+    from uav_mujoco.agents.curriculum import RunConfig
+    from uav_mujoco.agents.run_state import RunFolderError
+
+    run_dir = args.resume
+    config_file = run_dir / "config.json"
+    if not config_file.exists():
+        p.error(f"--resume {run_dir} holds no config.json: not a run folder")
+    try:
+        stored = RunConfig.from_json(config_file.read_text(), config_file)
+    except RunFolderError as error:
+        p.error(str(error))
+    others = [f for f in given_flags(argv) if f not in RESUMABLE_FLAGS]
+    if others:
+        unknown = [f for f in others if f not in FIELD_OF_FLAG and f != "--run-dir"]
+        wanted = build_config(args, p) if not unknown else None
+        conflicts = []
+        for flag in others:
+            field = FIELD_OF_FLAG.get(flag)
+            if field is None:
+                conflicts.append(f"{flag} (not allowed with --resume)")
+            elif wanted is not None and field != "presets" and getattr(wanted, field) != getattr(stored, field):
+                conflicts.append(f"{flag} (stored: {getattr(stored, field)!r})")
+            elif wanted is not None and field == "presets" and \
+                    {a: wanted.preset(a) for a in stored.algorithms} != {a: stored.preset(a) for a in stored.algorithms}:
+                conflicts.append(f"{flag} (changes the stored presets; see {config_file})")
+        if conflicts:
+            p.error(f"--resume {run_dir} continues the run as stored; these flags contradict it: "
+                    f"{', '.join(conflicts)}. Flags allowed with --resume: {', '.join(RESUMABLE_FLAGS[1:])}")
+    return stored, run_dir
+
+
+def run_is_complete(config, run_dir: Path) -> bool:
+    import json
+    for algorithm in config.algorithms:
+        state = run_dir / algorithm / "state.json"
+        if not state.exists():
+            return False
+        try:
+            done = set(json.loads(state.read_text()).get("done", []))
+        except json.JSONDecodeError:
+            return False
+        if not set(range(config.start_stage - 1, len(config.stages))) <= done:
+            return False
+    return True
+
+
+def new_run_dir(requested: Path | None, p: argparse.ArgumentParser) -> Path:
+    """Create the run folder exclusively: runs/<time>[-<n>] by default; a given --run-dir must be new or empty."""
+    if requested is not None:
+        try:
+            requested.mkdir(parents=True, exist_ok=False)
+        except FileExistsError:
+            if any(requested.iterdir()):
+                p.error(f"--run-dir {requested} exists and is not empty: continue it with --resume {requested} "
+                        f"or choose a new folder")
+        return requested
+    base = Path("runs") / dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+    base.parent.mkdir(parents=True, exist_ok=True)
+    for n in range(1000):
+        candidate = base if n == 0 else base.with_name(f"{base.name}-{n}")
+        try:
+            candidate.mkdir()  # atomic: two trainers never get the same folder
+            return candidate
+        except FileExistsError:
+            continue
+    p.error(f"could not create a new run folder beside {base}")
 
 
 def _deep_update(target: dict, change: dict) -> None:
@@ -117,21 +202,25 @@ def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     import torch
     torch.set_num_threads(args.torch_threads or min(2, os.cpu_count() or 1))
-    from uav_mujoco.agents.curriculum import RunConfig, run_curriculum
+    from uav_mujoco.agents.curriculum import run_curriculum
+    from uav_mujoco.agents.run_state import RunFolderError
 
     if args.resume is not None:
-        config_file = args.resume / "config.json"
-        if not config_file.exists():
-            p.error(f"--resume {args.resume} holds no config.json: not a run folder")
-        config = RunConfig.from_json(config_file.read_text())
-        run_dir = args.resume
+        config, run_dir = resume_config(args, argv, p)
+        if run_is_complete(config, run_dir):
+            print(f"run {run_dir} is complete: every stage of {', '.join(config.algorithms)} has finished; "
+                  f"nothing to do (its results are in {run_dir}/summary.json)", flush=True)
+            return 0
     else:
         config = build_config(args, p)
-        run_dir = args.run_dir or Path("runs") / dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+        run_dir = new_run_dir(args.run_dir, p)
     command = shlex.join([sys.executable, *sys.argv]) if argv is None or argv == sys.argv[1:] else \
         shlex.join(["run_curriculum.py", *argv])
     print(f"run folder: {run_dir}", flush=True)
-    results = run_curriculum(config, run_dir, command=command, progress_bar=not args.no_progress)
+    try:
+        results = run_curriculum(config, run_dir, command=command, progress_bar=not args.no_progress)
+    except RunFolderError as error:
+        p.error(str(error))
     for algorithm, rows in results.items():
         finals = {}
         for row in rows:

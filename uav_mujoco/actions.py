@@ -9,7 +9,8 @@ the step; out-of-range values are clipped to the box, non-finite or non-numeric 
 
 Each mode is a small object with the same three parts: ``space``, ``command(action)`` (the validated,
 normalised command, also the unit of the step-cost reward term) and the controller pair
-``begin(command, position, velocity)`` / ``control(t, position)`` that the env calls per substep.
+``begin(command, position, velocity, times)`` / ``control(k, position)`` that the env calls per substep
+(``times`` are the ends of the step's substeps, in seconds from its start; ``k`` indexes them).
 """
 from __future__ import annotations
 
@@ -77,22 +78,23 @@ class DiscreteMoves:
         self.move_time = move_time
         self.gain = gain
         self.servo_lag = servo_lag
-        self._trajectory: MoveTrajectory | None = None
+        self._feed = np.zeros((1, 3))
         self.target = np.zeros(3)
 
     def command(self, action) -> np.ndarray:
         return DIRECTIONS[discrete_index(action)]
 
-    def begin(self, command: np.ndarray, position: np.ndarray, velocity: np.ndarray) -> None:
+    def begin(self, command: np.ndarray, position: np.ndarray, velocity: np.ndarray, times: np.ndarray) -> None:
         self.target = self.grid.centre_of(self.grid.index_of(position) + command.astype(int))
-        self._trajectory = MoveTrajectory(position, velocity, self.target, self.move_time)
+        ref_pos, ref_vel, ref_acc = MoveTrajectory(position, velocity, self.target, self.move_time).at(times)
+        # the feedback-free part of the command, per substep (see control)
+        self._feed = ref_vel + self.servo_lag * ref_acc + self.gain * ref_pos
 
-    def control(self, t: float, position: np.ndarray) -> np.ndarray:
-        """Velocity command at time ``t`` into the step: the reference velocity, the servo-lag feedforward
-        of the reference acceleration and a proportional correction toward the reference position."""
-        ref_pos, ref_vel, ref_acc = self._trajectory.at(t)
-        command = ref_vel + self.servo_lag * ref_acc + self.gain * (ref_pos - position)
-        return np.clip(command, -self.max_speed, self.max_speed)
+    def control(self, k: int, position: np.ndarray) -> np.ndarray:
+        """Velocity command for substep ``k``: the reference velocity, the servo-lag feedforward of the
+        reference acceleration and a proportional correction toward the reference position. The actuators'
+        ctrlrange clamps it to the UAV's max speed."""
+        return self._feed[k] - self.gain * position
 
 
 class VelocityCommand:
@@ -108,10 +110,10 @@ class VelocityCommand:
     def command(self, action) -> np.ndarray:
         return np.clip(continuous_vector(action), -1.0, 1.0)
 
-    def begin(self, command: np.ndarray, position: np.ndarray, velocity: np.ndarray) -> None:
+    def begin(self, command: np.ndarray, position: np.ndarray, velocity: np.ndarray, times: np.ndarray) -> None:
         self._velocity = command * self.max_speed
 
-    def control(self, t: float, position: np.ndarray) -> np.ndarray:
+    def control(self, k: int, position: np.ndarray) -> np.ndarray:
         return self._velocity
 
 

@@ -11,7 +11,7 @@ import numpy as np
 
 
 class MoveTrajectory:
-    """Position, velocity and acceleration references of one move, evaluated at any time ``t >= 0``."""
+    """Position, velocity and acceleration references of one move, evaluated at times ``t >= 0``."""
 
     def __init__(self, start, velocity, target, duration: float):
         if duration <= 0:
@@ -25,13 +25,12 @@ class MoveTrajectory:
         self._c5 = (6 * d + 3 * v0 * T) / T ** 5
         self._p0, self._v0, self._p1, self.duration = p0, v0, p1, T
 
-    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        if t >= self.duration:
-            zero = np.zeros(3)
-            return self._p1, zero, zero
-        t = max(float(t), 0.0)
+    def at(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """References at a time (each (3,)) or at an array of n times (each (n, 3))."""
+        scalar = np.ndim(t) == 0
+        t = np.clip(np.atleast_1d(np.asarray(t, dtype=np.float64)), 0.0, self.duration)[:, None]
         c3, c4, c5 = self._c3, self._c4, self._c5
         pos = self._p0 + self._v0 * t + c3 * t ** 3 + c4 * t ** 4 + c5 * t ** 5
         vel = self._v0 + 3 * c3 * t ** 2 + 4 * c4 * t ** 3 + 5 * c5 * t ** 4
         acc = 6 * c3 * t + 12 * c4 * t ** 2 + 20 * c5 * t ** 3
-        return pos, vel, acc
+        return (pos[0], vel[0], acc[0]) if scalar else (pos, vel, acc)

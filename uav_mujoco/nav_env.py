@@ -135,16 +135,16 @@ class UavNavEnv(gym.Env):
         mode, scene, data, cfg = self.mode, self.scene, self.data, self.config
         command = mode.command(action)
         start = self.position
-        mode.begin(command, start, self.velocity)
-        collision = "none"
         model, qpos, dt = scene.model, scene.uav_qpos, model_timestep(scene)
+        mode.begin(command, start, self.velocity, dt * np.arange(1, cfg.substeps + 1))
+        collision = "none"
         movers = len(scene.mover_mocap) > 0
         mover_every = max(1, int(round(MOVER_UPDATE / dt)))
         for k in range(cfg.substeps):
             if movers and k % mover_every == 0:
                 chunk = min(mover_every, cfg.substeps - k) * dt
                 data.mocap_pos[scene.mover_mocap] = scene.movers.advance(chunk)
-            data.ctrl[:3] = mode.control((k + 1) * dt, data.qpos[qpos])
+            data.ctrl[:3] = mode.control(k, data.qpos[qpos])
             mujoco.mj_step(model, data)
             if data.ncon:
                 collision = self._collision_kind()

@@ -222,15 +222,12 @@ def contact_sheet(frames: list[np.ndarray], path: str | Path, columns: int = 4, 
     return Path(path)
 
 
-def record_policy_video(policy: Callable, permutation: str, preset: dict, path: str | Path, seed: int,
-                        episodes: int = 1, camera: str = "chase") -> Path | None:
-    """A short video of ``policy`` at the end of a training stage; returns None (with a warning) when
+def record_policy_video(policy: Callable, env, path: str | Path, seed: int, episodes: int = 1,
+                        camera: str = "chase") -> Path | None:
+    """A short video of ``policy`` flying ``env`` (closed afterwards); returns None (with a warning) when
     rendering is unavailable, so that training never fails because of it."""
     import warnings
 
-    from .nav_env import make_env
-
-    env = make_env(permutation, reward=preset["reward"], action_mode=preset["action_mode"])
     config = env.unwrapped.config
     try:
         with RolloutRenderer(env, 480, 360, camera) as renderer:

@@ -10,7 +10,9 @@ Channels (``MapConfig.channels``, any order, each at most once):
 - ``occupancy``: 1 where a static obstacle or a mover occupies the voxel (the paper's O_local);
 - ``movers``: movers only, so a policy can tell what moves;
 - ``previous``: the ``occupancy`` channel of the previous step (zeros after reset): motion cue;
-- ``occluded``: 1 where the voxel is hidden from the UAV by an occupied voxel (needs ``visibility``).
+- ``occluded``: 1 where the voxel is hidden from the UAV by an occupied voxel (needs ``visibility``);
+- ``visited``: 1 where the UAV's voxel has been since the reset (its own voxel included): a memory of
+  the episode, so that a policy can tell a loop from progress (not in the paper).
 With ``visibility=True`` the ``occupancy`` and ``movers`` channels keep only voxels the UAV can see: a
 voxel is seen when no occupied voxel lies on the straight segment from the centre voxel to it (sampled
 every quarter voxel); occluded voxels read 0 there and 1 in ``occluded``.
@@ -27,7 +29,7 @@ from .errors import check_int_range, fail
 from .grid import VoxelGrid
 from .occupancy import sphere_voxels, voxelise
 
-MAP_CHANNELS = ("occupancy", "movers", "previous", "occluded")
+MAP_CHANNELS = ("occupancy", "movers", "previous", "occluded", "visited")
 
 
 @dataclass(frozen=True)
@@ -78,10 +80,13 @@ class VoxelSensor:
             model.geom_type[self.dynamic_geoms] == mujoco.mjtGeom.mjGEOM_SPHERE) and np.all(sizes == sizes[0])
             and sizes[0] <= grid.voxel else None)
         self._previous = np.zeros((config.size,) * 3, dtype=np.uint8)
+        self._visited = np.zeros_like(self._padded) if "visited" in config.channels else None
         self._paths = _sight_lines(config.size) if config.visibility else None
 
     def reset(self) -> None:
         self._previous[:] = 0
+        if self._visited is not None:
+            self._visited[:] = 0
 
     def window_origin_index(self, pos) -> np.ndarray:
         """Lattice index of the window's first voxel for a UAV at ``pos``."""
@@ -109,7 +114,7 @@ class VoxelSensor:
     def observe(self, data: mujoco.MjData) -> np.ndarray:
         """A fresh (C, n, n, n) uint8 map for the UAV's current position."""
         n = self.config.size
-        _, occupancy, movers = self.window(data)
+        first, occupancy, movers = self.window(data)
         occluded = self.occluded(occupancy)
         if occluded is not None:
             visible = 1 - occluded
@@ -123,6 +128,11 @@ class VoxelSensor:
                 out[c] = movers if movers is not None else 0
             elif name == "previous":
                 out[c] = self._previous
+            elif name == "visited":
+                i, j, k = first + 2 * self._half  # the UAV's voxel in the padded lattice
+                self._visited[i, j, k] = 1
+                i, j, k = first + self._half
+                out[c] = self._visited[i:i + n, j:j + n, k:k + n]
             else:
                 out[c] = occluded
         self._previous = occupancy

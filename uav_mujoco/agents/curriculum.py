@@ -13,10 +13,7 @@ Layout of a run folder::
 """
 from __future__ import annotations
 
-import csv
-import io
 import json
-import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -25,19 +22,16 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import VecNormalize
 
-from ..atomic import atomic_path, write_bytes_atomic
+from ..atomic import write_bytes_atomic
 from ..env_config import PERMUTATIONS
 from ..errors import ConfigError
-from ..nav_env import make_env
 from .evaluation import EVAL_SEED_BASE, evaluate, model_policy
-from .factory import ALGORITHM_CLASSES, build_model, freeze_extractor, make_vec_env
+from .factory import ALGORITHM_CLASSES, build_model, freeze_extractor, make_vec_env, preset_env
+from .loading import save_model, vecnormalize_path
 from .plots import plot_curves
 from .presets import ALGORITHMS, load_preset, merge
+from .run_state import EVAL_COLUMNS, Progress, RunFolderError  # noqa: F401  (re-exported)
 
-EVAL_COLUMNS = ["algorithm", "stage", "permutation", "timesteps", "stage_timesteps", "wall_time", "episodes",
-                "success_rate", "collision_rate", "static_collision_rate", "dynamic_collision_rate",
-                "timeout_rate", "mean_path_length", "mean_success_path_length", "mean_optimal_length", "spl",
-                "mean_return", "mean_steps"]
 
 
 @dataclass(frozen=True)
@@ -57,8 +51,8 @@ class RunConfig:
     n_envs: int | None = None
     vec: str = "dummy"
     eval_freq: int = 5_000
+    """Stage steps between evaluations; a checkpoint is committed with each (see ``run_state``)."""
     eval_episodes: int = 20
-    checkpoint_freq: int = 10_000
     presets: dict[str, dict[str, Any]] = field(default_factory=dict)
     """Resolved preset per algorithm."""
     record_video: bool = True
@@ -74,7 +68,7 @@ class RunConfig:
                 raise ConfigError(f"stage={s!r} is invalid: must be one of {', '.join(PERMUTATIONS)}")
         if not self.stages:
             raise ConfigError("stages=() is invalid: give at least one permutation")
-        for name in ("steps_per_stage", "eval_freq", "eval_episodes", "checkpoint_freq"):
+        for name in ("steps_per_stage", "eval_freq", "eval_episodes"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ConfigError(f"{name}={value!r} is invalid: must be an integer >= 1")
@@ -94,76 +88,47 @@ class RunConfig:
         return json.dumps(asdict(self), indent=2, sort_keys=True)
 
     @classmethod
-    def from_json(cls, text: str) -> "RunConfig":
-        raw = json.loads(text)
-        raw["algorithms"], raw["stages"] = tuple(raw["algorithms"]), tuple(raw["stages"])
-        return cls(**raw)
+    def from_json(cls, text: str, path: str | Path = "config.json") -> "RunConfig":
+        """Read a run's config.json; an unreadable or foreign one is a RunFolderError saying so."""
+        try:
+            raw = json.loads(text)
+            raw.pop("checkpoint_freq", None)  # older runs: checkpoints now come with every evaluation
+            raw["algorithms"], raw["stages"] = tuple(raw["algorithms"]), tuple(raw["stages"])
+            return cls(**raw)
+        except (json.JSONDecodeError, KeyError, TypeError) as error:
+            raise RunFolderError(f"{path} is unreadable ({type(error).__name__}: {error}): it is not the config "
+                                 f"of a run; restore it from command.txt's command or start a new run") from None
 
 
-def resolve_presets(algorithms, changes_all: dict, changes_by_algo: dict[str, dict]) -> dict[str, dict]:
+def resolve_presets(algorithms, changes_all: dict, changes_by_algo: dict[str, dict], variant: str = "tuned"
+                    ) -> dict[str, dict]:
     out = {}
     for a in algorithms:
-        preset = merge(load_preset(a), changes_all, "override") if changes_all else load_preset(a)
+        base = load_preset(a, variant)
+        preset = merge(base, changes_all, "override") if changes_all else base
         if changes_by_algo.get(a):
             preset = merge(preset, changes_by_algo[a], f"{a} override")
         out[a] = preset
     return out
 
 
-# -- state and files ---------------------------------------------------------------------------------
-def _write_json(path: Path, data: dict) -> None:
-    write_bytes_atomic(path, json.dumps(data, indent=2, sort_keys=True).encode())
-
-
-def _save_model(model, path: Path, venv) -> None:
-    with atomic_path(path, suffix=".zip") as tmp:
-        model.save(tmp)
-    if isinstance(venv, VecNormalize):
-        with atomic_path(path.with_name(path.stem + "_vecnormalize.pkl")) as tmp:
-            venv.save(tmp)
-
-
-def _load_rows(path: Path) -> list[dict]:
-    if not path.exists():
-        return []
-    with path.open() as f:
-        return list(csv.DictReader(f))
-
-
-def _write_rows(path: Path, rows: list[dict]) -> None:
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=EVAL_COLUMNS)
-    writer.writeheader()
-    writer.writerows(rows)
-    write_bytes_atomic(path, buf.getvalue().encode())
-
-
+# -- the stage loop ---------------------------------------------------------------------------------
 class StageCallback(BaseCallback):
-    """Periodic evaluation (CSV, TensorBoard, best model), atomic checkpoints and early advance."""
+    """Evaluations at every ``eval_freq`` stage steps, each committed with a checkpoint; early advance."""
 
     def __init__(self, runner: "AlgorithmRun", stage: int, permutation: str, stage_start: int):
         super().__init__()
         self.runner, self.stage, self.permutation, self.stage_start = runner, stage, permutation, stage_start
-        self._last_eval = self._last_ckpt = None
-
-    def _on_training_start(self) -> None:
-        self._last_eval = self._last_ckpt = self.model.num_timesteps
 
     def _on_step(self) -> bool:
-        steps = self.model.num_timesteps
-        if steps - self._last_ckpt >= self.runner.config.checkpoint_freq:
-            self._last_ckpt = steps
-            self.runner.checkpoint(self.model, self.training_env, self.stage)
-        if steps - self._last_eval >= self.runner.config.eval_freq:
-            self._last_eval = steps
-            row = self.runner.evaluate(self.model, self.training_env, self.stage, self.permutation, self.stage_start)
-            for key in ("success_rate", "collision_rate", "static_collision_rate", "dynamic_collision_rate",
-                        "mean_path_length", "spl"):
-                self.logger.record(f"eval/{key}", row[key])
-            threshold = self.runner.config.advance_threshold
-            if threshold is not None and row["success_rate"] >= threshold:
-                return False
-        return True
+        progress = self.runner.progress
+        if self.model.num_timesteps - self.stage_start < progress.state.next_eval:
+            return True
+        row = self.runner.evaluate(self.model, self.training_env, self.stage, self.permutation, self.stage_start)
+        for key in ("success_rate", "collision_rate", "static_collision_rate", "dynamic_collision_rate",
+                    "mean_path_length", "spl"):
+            self.logger.record(f"eval/{key}", row[key])
+        return not self.runner.threshold_reached(self.stage)
 
 
 class AlgorithmRun:
@@ -173,99 +138,107 @@ class AlgorithmRun:
         self.config, self.algorithm, self.folder = config, algorithm, Path(folder)
         self.preset = config.preset(algorithm)
         self.progress_bar = progress_bar
-        self.state_path = self.folder / "state.json"
-        self.eval_path = self.folder / "eval.csv"
-        self.rows = _load_rows(self.eval_path)
-        self.state = json.loads(self.state_path.read_text()) if self.state_path.exists() else \
-            {"done": [], "current": None, "stage_start": 0}
-        self._best: dict[int, float] = {}
-        self._t0 = time.time()
+        self.progress = Progress(self.folder)
+
+    @property
+    def rows(self) -> list[dict]:
+        return self.progress.rows
 
     def stage_dir(self, k: int) -> Path:
         return self.folder / f"stage{k + 1}_{self.config.stages[k]}"
 
-    # -- evaluation and checkpoints ------------------------------------------------------------------
-    def evaluate(self, model, venv, k: int, permutation: str, stage_start: int) -> dict:
-        env = make_env(permutation, reward=self.preset["reward"], action_mode=self.preset["action_mode"])
+    # -- evaluation ----------------------------------------------------------------------------------
+    def _evaluate_row(self, model, venv, k: int, permutation: str, stage_start: int) -> dict:
+        env = preset_env(permutation, self.preset)
         vecnorm = venv if isinstance(venv, VecNormalize) else None
         result = evaluate(model_policy(model, vecnorm), env, self.config.eval_episodes, EVAL_SEED_BASE)
         env.close()
-        row = {"algorithm": self.algorithm, "stage": k + 1, "permutation": permutation,
-               "timesteps": model.num_timesteps, "stage_timesteps": model.num_timesteps - stage_start,
-               "wall_time": round(time.time() - self._t0, 1), **result.as_dict()}
-        self.rows.append(row)
-        _write_rows(self.eval_path, self.rows)
-        if result.success_rate > self._best.get(k, -1.0):
-            self._best[k] = result.success_rate
-            _save_model(model, self.stage_dir(k) / "best_model.zip", venv)
+        return {"algorithm": self.algorithm, "stage": k + 1, "permutation": permutation,
+                "timesteps": model.num_timesteps, "stage_timesteps": model.num_timesteps - stage_start,
+                "wall_time": round(self.progress.wall_time(), 1), **result.as_dict()}
+
+    def _update_best(self, model, venv, k: int, row: dict) -> None:
+        best = self.progress.state.best
+        if row["success_rate"] > best.get(str(k), -1.0):
+            best[str(k)] = row["success_rate"]
+            save_model(model, self.stage_dir(k) / "best_model.zip", venv)
+
+    def evaluate(self, model, venv, k: int, permutation: str, stage_start: int) -> dict:
+        """A periodic evaluation, committed together with a checkpoint (see ``run_state``)."""
+        row = self._evaluate_row(model, venv, k, permutation, stage_start)
+        self._update_best(model, venv, k, row)
+        state = self.progress.state
+        due = state.next_eval
+        while due <= model.num_timesteps - stage_start:
+            due += self.config.eval_freq
+        self.progress.record(row, lambda path: save_model(model, path, venv), model.num_timesteps, due)
         return row
 
-    def checkpoint_path(self, k: int) -> Path:
-        return self.folder / "checkpoints" / f"stage{k + 1}_last.zip"
-
-    def checkpoint(self, model, venv, k: int) -> None:
-        _save_model(model, self.checkpoint_path(k), venv)
+    def threshold_reached(self, k: int) -> bool:
+        t = self.config.advance_threshold
+        return t is not None and any(int(r["stage"]) == k + 1 and float(r["success_rate"]) >= t for r in self.rows)
 
     # -- stages --------------------------------------------------------------------------------------
     def _load(self, path: Path, venv):
-        cls = ALGORITHM_CLASSES[self.algorithm]
-        model = cls.load(path, env=venv, device="cpu")
-        stats = path.with_name(path.stem + "_vecnormalize.pkl")
+        model = ALGORITHM_CLASSES[self.algorithm].load(path, env=venv, device="cpu")
+        stats = vecnormalize_path(path)
         if isinstance(venv, VecNormalize) and stats.exists():
-            saved = VecNormalize.load(stats, venv.venv)
-            venv.obs_rms, venv.ret_rms = saved.obs_rms, saved.ret_rms
+            saved = VecNormalize.load(str(stats), venv.venv)
+            venv.ret_rms = saved.ret_rms
+            if saved.norm_obs:
+                venv.obs_rms = saved.obs_rms
         return model
 
     def run(self) -> list[dict]:
         cfg = self.config
         first = cfg.start_stage - 1
         for k in range(first, len(cfg.stages)):
-            if k in self.state["done"]:
+            if k in self.progress.state.done:
                 continue
             self._run_stage(k, first)
         self.plot()
         return self.rows
 
+    def _start_model(self, k: int, first: int, venv):
+        """(model, stage_start): resumed inside stage k, carried from the previous stage, or new."""
+        state = self.progress.state
+        if state.current == k:
+            model, point = self.progress.resume_point(lambda path: self._load(path, venv))
+            if model is not None:
+                return model, state.stage_start
+        previous = [j for j in state.done if j < k]
+        if previous:
+            model = self._load(self.stage_dir(max(previous)) / "final_model.zip", venv)
+        else:
+            model = build_model(self.preset, venv, self.config.seed)
+        # a new stage, or one whose checkpoints are all unreadable (its rows are dropped with them)
+        self.progress.begin_stage(k, model.num_timesteps, self.config.eval_freq)
+        return model, model.num_timesteps
+
     def _run_stage(self, k: int, first: int) -> None:
         cfg, perm = self.config, self.config.stages[k]
         venv = make_vec_env(perm, self.preset, cfg.seed + 7919 * k, cfg.n_envs, cfg.vec)
-        ckpt = self.checkpoint_path(k)
-        previous = [j for j in self.state["done"] if j < k]
-        if self.state["current"] == k and ckpt.exists():
-            model = self._load(ckpt, venv)  # resume inside this stage
-            stage_start = self.state["stage_start"]
-        elif previous:
-            model = self._load(self.stage_dir(max(previous)) / "final_model.zip", venv)
-            stage_start = model.num_timesteps
-        else:
-            model = build_model(self.preset, venv, cfg.seed)
-            stage_start = 0
+        model, stage_start = self._start_model(k, first, venv)
+        self.progress.clean_after_resume()
         if cfg.freeze_extractor and k > first:
             freeze_extractor(model)
-        self.state.update(current=k, stage_start=stage_start)
-        _write_json(self.state_path, self.state)
         model.set_logger(configure(str(self.folder / "logs" / self.stage_dir(k).name), ["csv", "tensorboard"]))
         remaining = cfg.steps_per_stage - (model.num_timesteps - stage_start)
         callback = StageCallback(self, k, perm, stage_start)
-        reached = self._threshold_reached(k)
-        if remaining > 0 and not reached:
+        if remaining > 0 and not self.threshold_reached(k):
             model.learn(total_timesteps=remaining, reset_num_timesteps=False, callback=callback,
                         progress_bar=self.progress_bar, log_interval=1 if self.algorithm == "ppo" else 10)
         last = self.rows[-1] if self.rows else None
         if last is None or int(last["stage"]) != k + 1 or int(last["timesteps"]) != model.num_timesteps:
-            self.evaluate(model, venv, k, perm, stage_start)  # the stage's closing evaluation
-        _save_model(model, self.stage_dir(k) / "final_model.zip", venv)
+            row = self._evaluate_row(model, venv, k, perm, stage_start)  # the stage's closing evaluation
+            self._update_best(model, venv, k, row)
+            self.progress.append_row(row)
+        save_model(model, self.stage_dir(k) / "final_model.zip", venv)
         if cfg.record_video:
             self._record(model, venv, k, perm)
-        self.state["done"] = sorted(set(self.state["done"]) | {k})
-        self.state["current"] = None
-        _write_json(self.state_path, self.state)
+        self.progress.finish_stage(k)
         venv.close()
         self.plot()
-
-    def _threshold_reached(self, k: int) -> bool:
-        t = self.config.advance_threshold
-        return t is not None and any(int(r["stage"]) == k + 1 and float(r["success_rate"]) >= t for r in self.rows)
 
     def _record(self, model, venv, k: int, perm: str) -> None:
         try:
@@ -273,8 +246,8 @@ class AlgorithmRun:
         except ImportError:
             return
         vecnorm = venv if isinstance(venv, VecNormalize) else None
-        record_policy_video(model_policy(model, vecnorm), perm, self.preset, self.stage_dir(k) / "rollout.mp4",
-                            seed=EVAL_SEED_BASE)
+        record_policy_video(model_policy(model, vecnorm), preset_env(perm, self.preset),
+                            self.stage_dir(k) / "rollout.mp4", seed=EVAL_SEED_BASE)
 
     def plot(self) -> None:
         if self.rows:
@@ -305,7 +278,17 @@ def summarise(results: dict[str, list[dict]]) -> dict:
             key = f"stage{row['stage']}_{row['permutation']}"
             entry = per_stage.setdefault(key, {"best_success_rate": 0.0})
             entry["best_success_rate"] = max(entry["best_success_rate"], float(row["success_rate"]))
-            entry["final"] = {k: (float(v) if k not in ("algorithm", "permutation") else v) for k, v in row.items()}
+            entry["final"] = {k: _number(k, v) for k, v in row.items()}
         out[algorithm] = per_stage
     return out
 
+
+
+_COUNTS = ("stage", "timesteps", "stage_timesteps", "episodes")
+
+
+def _number(key: str, value):
+    """Counts as integers, rates and lengths as floats, names as they are (CSV gives strings)."""
+    if key in ("algorithm", "permutation"):
+        return value
+    return int(float(value)) if key in _COUNTS else float(value)

@@ -12,6 +12,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv,
 from torch import nn
 
 from ..nav_env import make_env
+from ..sensor import MapConfig
 from .extractor import VoxelExtractor
 
 
@@ -32,9 +33,16 @@ class DDPGTwoRates(DDPG):
 ALGORITHM_CLASSES = {"ppo": PPO, "dqn": DQN, "ddpg": DDPGTwoRates}
 
 
+def preset_env(permutation: str, preset: dict[str, Any]) -> gym.Env:
+    """The env an algorithm preset trains and is evaluated on: its reward, action mode and map channels."""
+    channels = tuple(preset.get("map_channels", ("occupancy",)))
+    return make_env(permutation, reward=preset["reward"], action_mode=preset["action_mode"],
+                    map=MapConfig(channels=channels))
+
+
 def env_factory(permutation: str, preset: dict[str, Any], seed: int) -> Callable[[], gym.Env]:
     def make() -> gym.Env:
-        env = make_env(permutation, reward=preset["reward"], action_mode=preset["action_mode"])
+        env = preset_env(permutation, preset)
         env.reset(seed=seed)
         return gym.wrappers.RecordEpisodeStatistics(env)
     return make

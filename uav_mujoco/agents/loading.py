@@ -79,6 +79,8 @@ def load_model(path: str | Path, algorithm: str | None = None, env_fn=None) -> L
     meta_path = path.parent / POLICY_FILE
     meta = json.loads(meta_path.read_text()) if path.name == MODEL_FILE and meta_path.exists() else {}
     algorithm = algorithm or meta.get("algorithm") or infer_algorithm(path)
+    if "map_channels" not in meta:
+        meta = {**meta, **_run_folder_meta(path, algorithm)}
     if algorithm not in ALGORITHM_CLASSES:
         raise ValueError(f"algorithm={algorithm!r} is invalid: must be one of {', '.join(ALGORITHM_CLASSES)}")
     model = ALGORITHM_CLASSES[algorithm].load(path, device="cpu")
@@ -91,6 +93,19 @@ def load_model(path: str | Path, algorithm: str | None = None, env_fn=None) -> L
         vec_normalize.training = False
         vec_normalize.norm_reward = False
     return LoadedModel(algorithm, model, vec_normalize, path, meta)
+
+
+def _run_folder_meta(path: Path, algorithm: str) -> dict:
+    """The map channels a model inside a curriculum run folder was trained with (from its config.json)."""
+    for folder in list(path.parents)[:4]:
+        config = folder / "config.json"
+        if config.exists():
+            try:
+                preset = json.loads(config.read_text())["presets"][algorithm]
+            except (json.JSONDecodeError, KeyError, TypeError):
+                return {}
+            return {"map_channels": list(preset.get("map_channels", ["occupancy"]))}
+    return {}
 
 
 def export_policy(model_path: str | Path, folder: str | Path, meta: dict) -> Path:

@@ -12,12 +12,24 @@ ALGORITHMS = ("ppo", "dqn", "ddpg")
 ACTION_MODES = {"ppo": ("discrete", "continuous"), "dqn": ("discrete",), "ddpg": ("continuous",)}
 
 
-def load_preset(algorithm: str) -> dict[str, Any]:
-    """The Table II preset of ``algorithm`` as a nested dict."""
+VARIANTS = ("paper", "tuned")
+"""``paper``: Table II exactly (``presets/<algo>.toml``). ``tuned``: the settings that learn here within a
+2-core budget (``presets/<algo>_tuned.toml``: the paper preset with the changes it lists)."""
+
+
+def load_preset(algorithm: str, variant: str = "paper") -> dict[str, Any]:
+    """The ``variant`` preset of ``algorithm`` as a nested dict (``paper``: Table II)."""
     if algorithm not in ALGORITHMS:
         raise ConfigError(f"algorithm={algorithm!r} is invalid: must be one of {', '.join(ALGORITHMS)}")
-    text = resources.files(__package__).joinpath("presets", f"{algorithm}.toml").read_text()
-    return tomllib.loads(text)
+    if variant not in VARIANTS:
+        raise ConfigError(f"preset={variant!r} is invalid: must be one of {', '.join(VARIANTS)}")
+    folder = resources.files(__package__).joinpath("presets")
+    preset = tomllib.loads(folder.joinpath(f"{algorithm}.toml").read_text())
+    if variant != "paper":
+        changes = tomllib.loads(folder.joinpath(f"{algorithm}_{variant}.toml").read_text())
+        preset = _merge(preset, changes, f"{algorithm}_{variant}.toml")
+    preset["variant"] = variant
+    return preset
 
 
 def merge(preset: dict[str, Any], changes: dict[str, Any], where: str = "override") -> dict[str, Any]:
@@ -30,7 +42,7 @@ def merge(preset: dict[str, Any], changes: dict[str, Any], where: str = "overrid
 def _merge(preset: dict[str, Any], changes: dict[str, Any], where: str) -> dict[str, Any]:
     out = copy.deepcopy(preset)
     for key, value in changes.items():
-        if key not in out:
+        if key not in out and key != "variant":
             raise ConfigError(f"{where} key {key!r} is invalid: valid keys are {', '.join(sorted(out))}")
         if isinstance(out[key], dict):
             if not isinstance(value, dict):
@@ -70,6 +82,12 @@ def validate(preset: dict[str, Any]) -> None:
     from ..rewards import REWARD_PRESETS
     if preset.get("reward") not in REWARD_PRESETS:
         raise ConfigError(f"reward={preset.get('reward')!r} is invalid: must be one of {', '.join(REWARD_PRESETS)}")
+    from ..sensor import MAP_CHANNELS
+    channels = preset.get("map_channels", ["occupancy"])
+    if not isinstance(channels, (list, tuple)) or not channels or any(c not in MAP_CHANNELS for c in channels) \
+            or len(set(channels)) != len(channels):
+        raise ConfigError(f"map_channels={channels!r} is invalid: must be a list of distinct channels from "
+                          f"{', '.join(MAP_CHANNELS)}")
     n_envs = preset.get("n_envs")
     if isinstance(n_envs, bool) or not isinstance(n_envs, int) or n_envs < 1:
         raise ConfigError(f"n_envs={n_envs!r} is invalid: must be an integer >= 1")
