@@ -1,7 +1,8 @@
 """Record evaluation videos of a trained SB3 model, or of the A*-following or random policy.
 
     python training/record.py --policy astar --permutation perm4 --episodes 3
-    python training/record.py --model runs/X/ppo/stage1_perm1/best_model.zip --algo ppo --permutation perm1
+    python training/record.py --model results/policies/dqn --permutation perm2
+    python training/record.py --model runs/X/ppo/stage1_perm1/best_model.zip --permutation perm1
     python training/record.py --policy random --camera overview --gif
 
 Writes renders/<name>_ep<i>.mp4 (and .gif with --gif) and renders/<name>_sheet.png, a contact sheet.
@@ -20,9 +21,10 @@ def parser() -> argparse.ArgumentParser:
     from uav_mujoco.recording import CAMERAS
     p = argparse.ArgumentParser(prog="record.py", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--model", type=Path, help="an SB3 .zip saved by run_curriculum.py")
-    p.add_argument("--algo", choices=("ppo", "dqn", "ddpg"), help="the model's algorithm (with --model)")
-    p.add_argument("--policy", choices=("astar", "random"), default="astar", help="used when no --model is given")
+    p.add_argument("--model", type=Path, help="an SB3 .zip saved by run_curriculum.py, or a policy folder")
+    p.add_argument("--algo", choices=("ppo", "dqn", "ddpg"), help="the model's algorithm (default: inferred)")
+    p.add_argument("--policy", choices=("astar", "local-astar", "greedy", "random"), default="astar",
+                   help="baseline used when no --model is given")
     p.add_argument("--permutation", choices=sorted(PERMUTATIONS), default="perm4")
     p.add_argument("--episodes", type=int, default=2)
     p.add_argument("--seed", type=int, default=1_000_000)
@@ -41,8 +43,6 @@ def parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     p = parser()
     args = p.parse_args(argv)
-    if args.model is not None and args.algo is None:
-        p.error("--model needs --algo (ppo, dqn or ddpg)")
     if args.model is not None and not args.model.exists():
         p.error(f"--model {args.model} does not exist")
     if args.episodes < 1:
@@ -50,42 +50,33 @@ def main(argv: list[str] | None = None) -> int:
     if not (16 <= args.width <= 4096 and 16 <= args.height <= 4096):
         p.error(f"--width/--height={args.width}x{args.height} is invalid: each must be in [16, 4096]")
 
-    import gymnasium as gym
     from tqdm import tqdm
 
-    from uav_mujoco.env_config import permutation_config
+    from uav_mujoco.agents.evaluation import outcome
+    from uav_mujoco.baselines import make_baseline
     from uav_mujoco.gl import RenderingUnavailable
-    from uav_mujoco.nav_env import UavNavEnv
-    from uav_mujoco.policies import AStarFollower
+    from uav_mujoco.nav_env import make_env
     from uav_mujoco.recording import Overlays, RolloutRenderer, contact_sheet, play_episode, write_video
+    from uav_mujoco.sensor import MapConfig
 
     on_start = None
     if args.model is not None:
         from uav_mujoco.agents.evaluation import model_policy
-        from uav_mujoco.agents.factory import ALGORITHM_CLASSES
-        from uav_mujoco.agents.presets import load_preset
-        preset = load_preset(args.algo)
-        model = ALGORITHM_CLASSES[args.algo].load(args.model, device="cpu")
-        vecnorm = None
-        stats = args.model.with_name(args.model.stem + "_vecnormalize.pkl")
-        config = permutation_config(args.permutation, reward=preset["reward"], action_mode=preset["action_mode"])
-        env = gym.wrappers.TimeLimit(UavNavEnv(config), config.max_episode_steps)
-        if stats.exists():
-            from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
-            vecnorm = VecNormalize.load(stats, DummyVecEnv([lambda: UavNavEnv(config)]))
-            vecnorm.training = False
-        policy = model_policy(model, vecnorm)
-        name = args.name or f"{args.algo}_{args.permutation}"
+        from uav_mujoco.agents.loading import load_model
+        try:
+            loaded = load_model(args.model, args.algo, env_fn=lambda: make_env(args.permutation))
+        except ValueError as error:
+            p.error(str(error))
+        channels = tuple(loaded.meta.get("map_channels", ("occupancy",)))
+        env = make_env(args.permutation, preset=loaded.algorithm, map=MapConfig(channels=channels))
+        policy = model_policy(loaded.model, loaded.vec_normalize)
+        name = args.name or f"{loaded.algorithm}_{args.permutation}"
     else:
-        config = permutation_config(args.permutation)
-        env = gym.wrappers.TimeLimit(UavNavEnv(config), config.max_episode_steps)
-        if args.policy == "astar":
-            follower = AStarFollower(env)
-            policy, on_start = follower, follower.reset
-        else:
-            env.action_space.seed(args.seed)
-            policy = lambda obs: env.action_space.sample()  # noqa: E731
+        env = make_env(args.permutation)
+        policy = make_baseline(args.policy, env, seed=args.seed)
+        on_start = policy.reset
         name = args.name or f"{args.policy}_{args.permutation}"
+    config = env.unwrapped.config
 
     overlays = Overlays(voxels=not args.no_voxels, astar=args.astar_overlay,
                         voxel_style="wire" if args.wire_voxels else "translucent")
@@ -96,10 +87,8 @@ def main(argv: list[str] | None = None) -> int:
             for i in tqdm(range(args.episodes), desc=f"recording {name}", unit="episode"):
                 frames, info = play_episode(env, policy, renderer, args.seed + i, on_start)
                 all_frames += frames
-                outcome = "success" if info["is_success"] else info["collision"] if info["collision"] != "none" \
-                    else "timeout"
                 path = write_video(frames, args.out_dir / f"{name}_ep{i}.mp4", fps)
-                print(f"{path}  ({len(frames)} frames, {outcome})")
+                print(f"{path}  ({len(frames)} frames, {outcome(info)})")
                 if args.gif:
                     print(write_video(frames, args.out_dir / f"{name}_ep{i}.gif", fps))
     except RenderingUnavailable as error:

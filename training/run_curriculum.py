@@ -214,8 +214,7 @@ def main(argv: list[str] | None = None) -> int:
     else:
         config = build_config(args, p)
         run_dir = new_run_dir(args.run_dir, p)
-    command = shlex.join([sys.executable, *sys.argv]) if argv is None or argv == sys.argv[1:] else \
-        shlex.join(["run_curriculum.py", *argv])
+    command = shlex.join(["python", "training/run_curriculum.py", *argv])
     print(f"run folder: {run_dir}", flush=True)
     try:
         results = run_curriculum(config, run_dir, command=command, progress_bar=not args.no_progress)

@@ -29,7 +29,12 @@ def plot_curves(rows: list[dict], out_dir: str | Path, algorithm: str) -> list[P
             if points:
                 xs, ys = zip(*points)
                 ax.plot(xs, ys, marker="o", markersize=3, label=perm)
-        ax.set_xlabel("environment steps")
+        if metric != "mean_path_length":
+            ax.set_ylim(-0.02, 1.02)  # rates on a fixed axis: a flat failure must not look like noise
+        for perm in stages[1:]:  # stage boundaries
+            first = min(int(r["timesteps"]) - int(r["stage_timesteps"]) for r in rows if r["permutation"] == perm)
+            ax.axvline(first, color="0.6", linewidth=0.8, linestyle="--")
+        ax.set_xlabel("environment steps (dashed: a new stage begins)")
         ax.set_ylabel(label)
         ax.set_title(f"{algorithm.upper()}: {label.lower()} during training")
         ax.grid(alpha=0.3)

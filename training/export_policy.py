@@ -1,0 +1,57 @@
+"""Copy a trained stage model out of a run folder into a policy folder (model, statistics, policy.json).
+
+    python training/export_policy.py runs/X --algo dqn --out results/policies/dqn          # last stage
+    python training/export_policy.py runs/X --algo dqn --stage 2 --which best --out my_policy/
+
+The policy folder loads with ``training/evaluate.py --model FOLDER`` and ``training/record.py``.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("run", type=Path, help="a run folder of training/run_curriculum.py")
+    p.add_argument("--algo", required=True, choices=("ppo", "dqn", "ddpg"))
+    p.add_argument("--stage", type=int, help="1-based stage (default: the last finished one)")
+    p.add_argument("--which", choices=("final", "best"), default="final")
+    p.add_argument("--out", type=Path, required=True)
+    args = p.parse_args(argv)
+    config_path = args.run / "config.json"
+    if not config_path.exists():
+        p.error(f"{args.run} is not a run folder: it holds no config.json")
+    config = json.loads(config_path.read_text())
+    if args.algo not in config["algorithms"]:
+        p.error(f"--algo {args.algo!r} is invalid: this run trained {', '.join(config['algorithms'])}")
+    state = json.loads((args.run / args.algo / "state.json").read_text())
+    done = sorted(state.get("done", []))
+    if not done:
+        p.error(f"{args.run}/{args.algo} has no finished stage yet")
+    k = (args.stage - 1) if args.stage else done[-1]
+    if k not in done:
+        p.error(f"--stage {args.stage} is invalid: finished stages are {', '.join(str(d + 1) for d in done)}")
+    permutation = config["stages"][k]
+    model = args.run / args.algo / f"stage{k + 1}_{permutation}" / f"{args.which}_model.zip"
+    preset = config["presets"][args.algo]
+    command = (args.run / "command.txt").read_text().strip() if (args.run / "command.txt").exists() else ""
+    meta = {"algorithm": args.algo, "stage": k + 1, "permutation": permutation, "which": args.which,
+            "stages": config["stages"], "variant": preset.get("variant", "paper"),
+            "map_channels": list(preset.get("map_channels", ["occupancy"])), "trained_by": command,
+            "timesteps": None}
+    from uav_mujoco.agents.loading import export_policy, load_model
+    from uav_mujoco.nav_env import make_env
+    meta["timesteps"] = int(load_model(model, args.algo, env_fn=lambda: make_env(permutation)).model.num_timesteps)
+    print(export_policy(model, args.out, meta))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
