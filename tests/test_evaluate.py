@@ -64,7 +64,7 @@ def test_models_load_with_and_without_vecnormalize(tmp_path, algorithm):
     assert vecnormalize_path(path).exists() == (algorithm == "ppo")
     assert infer_algorithm(path) == algorithm
     folder = export_policy(path, tmp_path / "policy", {"algorithm": algorithm})
-    loaded = load_model(folder, env_fn=lambda: make_env("perm1"))
+    loaded = load_model(folder)
     assert loaded.algorithm == algorithm and (loaded.vec_normalize is not None) == (algorithm == "ppo")
     out = tmp_path / "table"
     assert evaluate_cli.main(["--model", str(folder), "--baselines", "greedy", "--permutations", "perm1",

@@ -89,7 +89,7 @@ def policies(args):
     out = []
     for path in args.model:
         def factory(permutation, path=path):
-            loaded = load_model(path, args.algo, env_fn=lambda: make_env(permutation))
+            loaded = load_model(path, args.algo)
             channels = tuple(loaded.meta.get("map_channels", ("occupancy",)))
             env = make_env(permutation, preset=loaded.algorithm, map=MapConfig(channels=channels))
             return env, model_policy(loaded.model, loaded.vec_normalize), None

@@ -47,8 +47,7 @@ def main(argv: list[str] | None = None) -> int:
             "map_channels": list(preset.get("map_channels", ["occupancy"])), "trained_by": command,
             "timesteps": None}
     from uav_mujoco.agents.loading import export_policy, load_model
-    from uav_mujoco.nav_env import make_env
-    meta["timesteps"] = int(load_model(model, args.algo, env_fn=lambda: make_env(permutation)).model.num_timesteps)
+    meta["timesteps"] = int(load_model(model, args.algo).model.num_timesteps)
     print(export_policy(model, args.out, meta))
     return 0
 

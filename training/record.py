@@ -64,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
         from uav_mujoco.agents.evaluation import model_policy
         from uav_mujoco.agents.loading import load_model
         try:
-            loaded = load_model(args.model, args.algo, env_fn=lambda: make_env(args.permutation))
+            loaded = load_model(args.model, args.algo)
         except ValueError as error:
             p.error(str(error))
         channels = tuple(loaded.meta.get("map_channels", ("occupancy",)))

@@ -22,12 +22,12 @@ from pathlib import Path
 
 from uav_mujoco.agents.allocator import tune_malloc
 
-# The embedded default: PPO, DQN and DDPG each through permutations 1 and 2, 20k steps a stage, PPO with
-# a 10x learning rate and 512-step rollouts so that it moves within that budget (Table II's 3e-5 needs
-# hundreds of thousands of steps). It finishes within 15 minutes on a 2-core machine.
+# The embedded default (the main job): PPO, DQN and DDPG each through permutations 1 and 2, 20k steps a
+# stage, with the tuned presets (the --preset default) and the visited-voxel map channel, evaluated
+# every 4k steps on 20 held-out episodes. It is an ordinary command line: running it with any flag
+# instead starts from the flag defaults below, not from this list.
 DEFAULT_ARGS = ["--algo", "all", "--stages", "perm1,perm2", "--steps-per-stage", "20000",
-                "--eval-freq", "4000", "--eval-episodes", "20", "--set", "ppo.hyperparameters.learning_rate=3e-4",
-                "--set", "ppo.hyperparameters.n_steps=512"]
+                "--eval-freq", "4000", "--eval-episodes", "20", "--set", 'map_channels=["occupancy","visited"]']
 
 
 def parser() -> argparse.ArgumentParser:

@@ -66,7 +66,7 @@ def evaluate(policy: Callable[[dict], np.ndarray], env: gym.Env, episodes: int,
     rate = lambda kind: float(np.mean(outcomes == kind))  # noqa: E731
     return EvalResult(
         episodes=episodes, success_rate=rate("success"),
-        collision_rate=rate("static") + rate("dynamic"), static_collision_rate=rate("static"),
+        collision_rate=round(rate("static") + rate("dynamic"), 12), static_collision_rate=rate("static"),
         dynamic_collision_rate=rate("dynamic"), timeout_rate=rate("timeout"),
         mean_path_length=float(flown.mean()),
         mean_success_path_length=float(flown[success].mean()) if success.any() else float("nan"),

@@ -71,10 +71,9 @@ def resolve_model_path(path: str | Path) -> Path:
     return path
 
 
-def load_model(path: str | Path, algorithm: str | None = None, env_fn=None) -> LoadedModel:
-    """Load a model zip or a policy folder, with its VecNormalize statistics where it has them.
-
-    ``env_fn`` builds one env for the statistics' wrapper (needed only when the model has them)."""
+def load_model(path: str | Path, algorithm: str | None = None) -> LoadedModel:
+    """Load a model zip or a policy folder, with its VecNormalize statistics where it has them, and the
+    map channels it was trained with (``meta["map_channels"]``, from policy.json or its run folder)."""
     path = resolve_model_path(path)
     meta_path = path.parent / POLICY_FILE
     meta = json.loads(meta_path.read_text()) if path.name == MODEL_FILE and meta_path.exists() else {}
@@ -86,9 +85,12 @@ def load_model(path: str | Path, algorithm: str | None = None, env_fn=None) -> L
     model = ALGORITHM_CLASSES[algorithm].load(path, device="cpu")
     stats = vecnormalize_path(path)
     vec_normalize = None
+    meta.setdefault("map_channels", ["occupancy"])
     if stats.exists():
-        if env_fn is None:
-            raise ValueError(f"model={str(path)!r} has VecNormalize statistics: pass env_fn to load them")
+        from ..nav_env import make_env
+        from ..sensor import MapConfig
+        channels = tuple(meta["map_channels"])
+        env_fn = lambda: make_env("perm1", preset=algorithm, map=MapConfig(channels=channels))  # noqa: E731
         vec_normalize = VecNormalize.load(str(stats), DummyVecEnv([env_fn]))
         vec_normalize.training = False
         vec_normalize.norm_reward = False
