@@ -1,6 +1,6 @@
 """Train PPO, DQN and/or DDPG through the paper's curriculum (Table III permutations in order).
 
-    python training/run_curriculum.py                       # the embedded default (about 10 min here)
+    python training/run_curriculum.py                       # the embedded default (about 15 min here)
     python training/run_curriculum.py --algo all --stages perm1,perm2 --steps-per-stage 60000
     python training/run_curriculum.py --algo dqn --advance-threshold 0.9 --freeze-extractor
     python training/run_curriculum.py --algo ppo --start-stage 6      # straight to the last stage
@@ -22,11 +22,12 @@ from pathlib import Path
 
 from uav_mujoco.agents.allocator import tune_malloc
 
-# The embedded default (the main job): PPO, DQN and DDPG each through permutations 1 and 2, 20k steps a
-# stage, with the tuned presets (the --preset default) and the visited-voxel map channel, evaluated
+# The embedded default (the main job): PPO, DQN and DDPG each through permutations 1 and 2, up to 16k steps a
+# stage (a stage ends early at 0.9 evaluation success), with the tuned presets (the --preset default) and
+# the visited-voxel map channel, evaluated
 # every 4k steps on 20 held-out episodes. It is an ordinary command line: running it with any flag
 # instead starts from the flag defaults below, not from this list.
-DEFAULT_ARGS = ["--algo", "all", "--stages", "perm1,perm2", "--steps-per-stage", "20000",
+DEFAULT_ARGS = ["--algo", "all", "--stages", "perm1,perm2", "--steps-per-stage", "16000", "--advance-threshold", "0.9",
                 "--eval-freq", "4000", "--eval-episodes", "20", "--set", 'map_channels=["occupancy","visited"]']
 
 

@@ -19,11 +19,14 @@ from .scene import KIND_DYNAMIC, Scene, build_scene
 from .sensor import VoxelSensor
 from .spawn import Episode, sample_episode
 
+
 class UavNavEnv(gym.Env):
     """Fly a velocity-controlled quadrotor to a 3D goal, seeing a local voxel map and the goal vector.
 
-    ``UavNavEnv(config)``, or ``UavNavEnv(permutation="perm3", reward="dqn", action_mode="discrete")``
-    with any EnvConfig field as a keyword. Each reset builds a fresh layout from ``reset(seed=...)``.
+    ``UavNavEnv(config)``, or ``UavNavEnv(permutation="perm3", preset="dqn")`` with any EnvConfig field as
+    a keyword (``preset`` sets the algorithm's reward and action mode). A discrete step lands on the
+    target voxel centre at rest (see ``actions.DiscreteMoves``).
+    Each reset builds a fresh layout from ``reset(seed=...)``.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
