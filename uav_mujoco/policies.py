@@ -6,17 +6,22 @@ import numpy as np
 from .actions import DISCRETE, direction_index
 
 
-def fly_episode(env, policy, seed: int | None = None, on_start=None) -> tuple[dict, float]:
+def fly_episode(env, policy, seed: int | None = None, on_start=None, after_step=None) -> tuple[dict, float]:
     """Run one episode of ``policy(obs) -> action`` from ``env.reset(seed=seed)``; returns the last info
-    and the return. ``on_start`` runs after the reset (an A* follower's ``reset``)."""
+    and the return. ``on_start`` runs after the reset (an A* follower's ``reset``); ``after_step`` after
+    ``on_start`` and after every step (a renderer grabbing frames). The one episode loop of the package."""
     obs, info = env.reset(seed=seed)
     if on_start is not None:
         on_start()
+    if after_step is not None:
+        after_step()
     total, done = 0.0, False
     while not done:
         obs, reward, terminated, truncated, info = env.step(policy(obs))
         total += float(reward)
         done = terminated or truncated
+        if after_step is not None:
+            after_step()
     return info, total
 
 

@@ -20,6 +20,7 @@ import numpy as np
 
 from .atomic import atomic_path, write_bytes_atomic
 from .gl import RenderingUnavailable, fast_render_flags, make_renderer
+from .policies import fly_episode
 
 CAMERAS = {"chase": "uav_chase", "overview": "overview", "fpv": "uav_fpv"}
 _STATIC_RGBA = np.array([0.35, 0.55, 0.95, 0.18], dtype=np.float32)
@@ -178,16 +179,14 @@ class RolloutRenderer:
 def play_episode(env, policy: Callable, renderer: RolloutRenderer, seed: int,
                  on_start: Callable[[], None] | None = None) -> tuple[list[np.ndarray], dict]:
     """Frames of one episode (the first after reset) and its final info."""
-    obs, info = env.reset(seed=seed)
-    if on_start is not None:
-        on_start()
-    renderer.reset_trail()
-    frames = [renderer.frame()]
-    done = False
-    while not done:
-        obs, _, terminated, truncated, info = env.step(policy(obs))
-        frames.append(renderer.frame())
-        done = terminated or truncated
+    frames: list[np.ndarray] = []
+
+    def start() -> None:
+        if on_start is not None:
+            on_start()
+        renderer.reset_trail()
+
+    info, _ = fly_episode(env, policy, seed, start, lambda: frames.append(renderer.frame()))
     return frames, info
 
 
