@@ -53,7 +53,8 @@ def main() -> None:
             scratch = mujoco.MjData(model)
             scratch.qpos[:] = data.qpos
             scratch.mocap_pos[:] = data.mocap_pos
-            rows["perm6: physics, all substeps"] = median_ms(lambda: mujoco.mj_step(model, scratch, env.config.substeps), 3000)
+            substeps = env.config.substeps
+            rows["perm6: physics, all substeps"] = median_ms(lambda: mujoco.mj_step(model, scratch, substeps), 3000)
             centres = env.scene.grid.centre_of(
                 sensor.window_origin_index(data.xpos[env.scene.uav_body]) + np.argwhere(np.ones((15, 15, 15))))
             origin = data.xpos[env.scene.uav_body].copy()

@@ -139,7 +139,7 @@ def resume_config(args: argparse.Namespace, argv: list[str], p: argparse.Argumen
             elif wanted is not None and field != "presets" and getattr(wanted, field) != getattr(stored, field):
                 conflicts.append(f"{flag} (stored: {getattr(stored, field)!r})")
             elif wanted is not None and field == "presets" and \
-                    {a: wanted.preset(a) for a in stored.algorithms} != {a: stored.preset(a) for a in stored.algorithms}:
+                    any(wanted.preset(a) != stored.preset(a) for a in stored.algorithms):
                 conflicts.append(f"{flag} (changes the stored presets; see {config_file})")
         if conflicts:
             p.error(f"--resume {run_dir} continues the run as stored; these flags contradict it: "

@@ -9,7 +9,6 @@ from .rewards import RewardConfig
 from .scene_config import SceneConfig
 from .sensor import MapConfig
 
-
 DEFAULT_PERIODS = {"discrete": 0.4, "continuous": 0.2}
 """Seconds per step by action mode. A discrete move of one voxel (0.5 m per axis) must start and end at
 rest: with the default 3 g force limit a minimum-jerk move needs about 0.32 s, plus time to settle."""

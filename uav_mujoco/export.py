@@ -20,10 +20,10 @@ import numpy as np
 from .atomic import atomic_folder
 from .env_config import PERMUTATIONS, permutation_config
 from .errors import ConfigError
+from .meshes import quadrotor_mesh
 from .scene import build_scene
 from .scene_config import SCENE_KINDS, SceneConfig, UavConfig
 from .spawn import sample_episode
-from .meshes import quadrotor_mesh
 from .uav_body import UAV_MESH, UAV_SPAN, add_mover, add_uav, configure_physics
 
 ASSETS = Path(__file__).resolve().parent.parent / "assets"

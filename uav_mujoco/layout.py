@@ -94,7 +94,8 @@ def generate_layout(config: SceneConfig, rng: np.random.Generator) -> list[Primi
     height = config.arena_size[2]
 
     def wall(i: int) -> list[Primitive]:
-        length, wall_height = placer.uniform(config.wall_length_range), min(placer.uniform(config.wall_height_range), height)
+        length = placer.uniform(config.wall_length_range)
+        wall_height = min(placer.uniform(config.wall_height_range), height)
         along_x = bool(rng.integers(2))
         x, y = 0.0, 0.0
         half = (length / 2, config.wall_thickness / 2) if along_x else (config.wall_thickness / 2, length / 2)

@@ -15,7 +15,6 @@ checks the two paths agree); every other geom type goes through MuJoCo's ray fun
 """
 from __future__ import annotations
 
-
 import mujoco
 import numpy as np
 

@@ -4,8 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from .errors import (check_choice, check_int_range, check_positive,
-                     check_range_pair, check_vector, fail)
+from .errors import check_choice, check_int_range, check_positive, check_range_pair, check_vector, fail
 
 SCENE_KINDS = ("empty", "static", "complex")
 MOTION_MODELS = ("bounce", "orbit", "waypoints")
@@ -56,7 +55,8 @@ class SceneConfig:
     voxel_size: float = 0.5
     """Edge of one voxel of the occupancy grid in m (the UAV's local map uses the same lattice)."""
     n_walls: int | None = None
-    """Interior walls (static: 4, complex: 3 by default): thin floor-standing boxes, some low enough to fly over, never spanning the arena."""
+    """Interior walls (static: 4, complex: 3 by default): thin floor-standing boxes, some low enough to fly
+    over, never spanning the arena."""
     n_pillars: int | None = None
     """Floor-to-ceiling cylinders (static: 6, complex: 4 by default)."""
     n_floating: int | None = None

@@ -33,7 +33,6 @@ from .presets import ALGORITHMS, load_preset, merge
 from .run_state import EVAL_COLUMNS, Progress, RunFolderError  # noqa: F401  (re-exported)
 
 
-
 @dataclass(frozen=True)
 class RunConfig:
     """One curriculum run (one or more algorithms, each through the same stages)."""

@@ -3,10 +3,11 @@
 The voxel map (C, n, n, n) goes through a 3x3x3 "patch" convolution with stride 3 (15 -> 5 voxels per
 side: each 1.5 m block of the map becomes 16 learned features), a 3x3x3 stride-2 convolution (5 -> 3,
 32 channels) and a linear layer; the goal vector g through a two-layer MLP fed with g / ``goal_scale``,
-its direction g / |g| and its length |g| / ``goal_scale``; the two are concatenated. On a CPU the cost of an update is set by the voxels times the channels of the
-first layers, so the first layer does not overlap its windows: a forward and backward pass over a
-1024-sample batch took 41 ms here, against 106-153 ms for two stride-2 padded layers (8 and 16
-channels) and several times more for a stride-1 first layer (benchmarks/bench_extractor.py).
+its direction g / |g| and its length |g| / ``goal_scale``; the two are concatenated. On a CPU the cost of
+an update is set by the voxels times the channels of the first layers, so the first layer does not
+overlap its windows: a forward and backward pass over a 1024-sample batch took 36-41 ms here, against
+88-153 ms for two stride-2 padded layers (8 and 16 channels) and several times more for a stride-1 first
+layer (benchmarks/bench_extractor.py).
 
 The patch convolution folds the UAV's whole neighbourhood into one patch, which hides what matters most
 for not flying into a wall, so the 27 voxels around the UAV (the centre 3x3x3 block, every channel) also

@@ -101,7 +101,8 @@ def extractors(model: BaseAlgorithm) -> dict[str, nn.Module]:
         return {"policy": policy.features_extractor}
     if isinstance(model, DQN):
         return {"q_net": policy.q_net.features_extractor, "q_net_target": policy.q_net_target.features_extractor}
-    return {name: getattr(policy, name).features_extractor for name in ("actor", "actor_target", "critic", "critic_target")}
+    names = ("actor", "actor_target", "critic", "critic_target")
+    return {name: getattr(policy, name).features_extractor for name in names}
 
 
 def freeze_extractor(model: BaseAlgorithm) -> int:
