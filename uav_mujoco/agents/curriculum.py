@@ -4,9 +4,10 @@ Layout of a run folder::
 
     RUN/config.json        resolved configuration (every preset value included)
     RUN/command.txt        the command line
-    RUN/<algo>/state.json  progress: finished stages, where the current stage started
+    RUN/summary.json       per algorithm and stage: best and final evaluation
+    RUN/<algo>/state.json  progress and the last two committed points (see ``run_state``)
     RUN/<algo>/eval.csv    periodic deterministic evaluations on held-out seeds
-    RUN/<algo>/checkpoints/stage<k>_last.zip (+ _vecnormalize.pkl)   the stage's latest checkpoint
+    RUN/<algo>/checkpoints/stage<k>_<steps>.zip (+ _vecnormalize.pkl)   the last two committed checkpoints
     RUN/<algo>/stage<k>_<perm>/best_model.zip, final_model.zip (+ vecnormalize.pkl)
     RUN/<algo>/logs/stage<k>_<perm>/   SB3 progress.csv and TensorBoard events
     RUN/<algo>/plots/<algo>_<metric>.png
