@@ -200,3 +200,18 @@ def test_tuned_presets_change_only_what_they_list():
     assert load_preset("ddpg", "tuned")["hyperparameters"]["train_freq"] == 20
     with pytest.raises(ConfigError, match="preset='fast' is invalid: must be one of paper, tuned"):
         load_preset("ppo", "fast")
+
+
+def test_the_main_job_default_is_a_valid_documented_config():
+    sys.path.insert(0, str(SCRIPT.parent))
+    try:
+        import run_curriculum
+    finally:
+        sys.path.pop(0)
+    p = run_curriculum.parser()
+    config = run_curriculum.build_config(p.parse_args(run_curriculum.DEFAULT_ARGS), p)
+    assert config.algorithms == ("ppo", "dqn", "ddpg") and config.stages == ("perm1", "perm2")
+    assert config.steps_per_stage == 16_000 and config.advance_threshold == 0.9
+    for algorithm in config.algorithms:
+        preset = config.preset(algorithm)
+        assert preset["variant"] == "tuned" and preset["map_channels"] == ["occupancy", "visited"]
