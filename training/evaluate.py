@@ -81,20 +81,19 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def policies(args):
     """(name, factory(permutation) -> (env, policy, on_start)) for every model and baseline asked for."""
     from uav_mujoco.agents.evaluation import model_policy
-    from uav_mujoco.agents.loading import load_model, resolve_model_path
+    from uav_mujoco.agents.loading import load_model
     from uav_mujoco.baselines import make_baseline
     from uav_mujoco.nav_env import make_env
-    from uav_mujoco.sensor import MapConfig
 
     out = []
     for path in args.model:
-        def factory(permutation, path=path):
-            loaded = load_model(path, args.algo)
-            channels = tuple(loaded.meta.get("map_channels", ("occupancy",)))
-            env = make_env(permutation, preset=loaded.algorithm, map=MapConfig(channels=channels))
-            return env, model_policy(loaded.model, loaded.vec_normalize), None
-        out.append((f"{Path(resolve_model_path(path)).parent.name}/{Path(path).stem}"
-                    if Path(path).is_file() else Path(path).name, factory))
+        loaded = load_model(path, args.algo)  # once per model, not per permutation
+
+        def factory(permutation, loaded=loaded):
+            return loaded.make_env(permutation), model_policy(loaded.model, loaded.vec_normalize), None
+        # a policy folder by its name, a zip by its folder and stem (runs hold many best_model.zip)
+        name = Path(path).name if Path(path).is_dir() else f"{loaded.path.parent.name}/{loaded.path.stem}"
+        out.append((name, factory))
     for name in args.baselines:
         def factory(permutation, name=name):
             env = make_env(permutation, action_mode=args.action_mode)

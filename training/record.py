@@ -57,7 +57,6 @@ def main(argv: list[str] | None = None) -> int:
     from uav_mujoco.gl import RenderingUnavailable
     from uav_mujoco.nav_env import make_env
     from uav_mujoco.recording import Overlays, RolloutRenderer, contact_sheet, play_episode, write_video
-    from uav_mujoco.sensor import MapConfig
 
     on_start = None
     if args.model is not None:
@@ -67,8 +66,7 @@ def main(argv: list[str] | None = None) -> int:
             loaded = load_model(args.model, args.algo)
         except ValueError as error:
             p.error(str(error))
-        channels = tuple(loaded.meta.get("map_channels", ("occupancy",)))
-        env = make_env(args.permutation, preset=loaded.algorithm, map=MapConfig(channels=channels))
+        env = loaded.make_env(args.permutation)
         policy = model_policy(loaded.model, loaded.vec_normalize)
         name = args.name or f"{loaded.algorithm}_{args.permutation}"
     else:

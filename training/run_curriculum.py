@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import datetime as dt
+import json
 import os
 import shlex
 import sys
@@ -129,17 +130,15 @@ def resume_config(args: argparse.Namespace, argv: list[str], p: argparse.Argumen
         p.error(str(error))
     others = [f for f in given_flags(argv) if f not in RESUMABLE_FLAGS]
     if others:
-        unknown = [f for f in others if f not in FIELD_OF_FLAG and f != "--run-dir"]
-        wanted = build_config(args, p) if not unknown else None
+        wanted = build_config(args, p)
         conflicts = []
         for flag in others:
             field = FIELD_OF_FLAG.get(flag)
             if field is None:
                 conflicts.append(f"{flag} (not allowed with --resume)")
-            elif wanted is not None and field != "presets" and getattr(wanted, field) != getattr(stored, field):
+            elif field != "presets" and getattr(wanted, field) != getattr(stored, field):
                 conflicts.append(f"{flag} (stored: {getattr(stored, field)!r})")
-            elif wanted is not None and field == "presets" and \
-                    any(wanted.preset(a) != stored.preset(a) for a in stored.algorithms):
+            elif field == "presets" and any(wanted.preset(a) != stored.preset(a) for a in stored.algorithms):
                 conflicts.append(f"{flag} (changes the stored presets; see {config_file})")
         if conflicts:
             p.error(f"--resume {run_dir} continues the run as stored; these flags contradict it: "
@@ -148,7 +147,6 @@ def resume_config(args: argparse.Namespace, argv: list[str], p: argparse.Argumen
 
 
 def run_is_complete(config, run_dir: Path) -> bool:
-    import json
     for algorithm in config.algorithms:
         state = run_dir / algorithm / "state.json"
         if not state.exists():

@@ -71,10 +71,9 @@ class DiscreteMoves:
 
     name = DISCRETE
 
-    def __init__(self, grid: VoxelGrid, max_speed: float, move_time: float, gain: float, servo_lag: float):
-        self.space = gym.spaces.Discrete(len(DIRECTIONS))
+    def __init__(self, grid: VoxelGrid, move_time: float, gain: float, servo_lag: float):
+        self.space = action_space(self.name)
         self.grid = grid
-        self.max_speed = max_speed
         self.move_time = move_time
         self.gain = gain
         self.servo_lag = servo_lag
@@ -103,7 +102,7 @@ class VelocityCommand:
     name = CONTINUOUS
 
     def __init__(self, max_speed: float):
-        self.space = gym.spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
+        self.space = action_space(self.name)
         self.max_speed = max_speed
         self._velocity = np.zeros(3)
 

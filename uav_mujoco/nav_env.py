@@ -108,6 +108,9 @@ class UavNavEnv(gym.Env):
         self.data = mujoco.MjData(scene.model)
         self.sensor = VoxelSensor(scene.model, scene.grid, scene.occupied, scene.mover_geoms, scene.uav_body, cfg.map)
         self.mode = make_action_mode(cfg, scene.grid)
+        self._dt = dt = float(scene.model.opt.timestep)
+        self._substep_times = dt * np.arange(1, cfg.substeps + 1)
+        self._mover_every = max(1, int(round(MOVER_UPDATE / dt)))
 
     def _layout_is_fixed(self) -> bool:
         return self.config.scene.kind == "empty" and self.config.scene.n_movers == 0
@@ -138,14 +141,13 @@ class UavNavEnv(gym.Env):
         mode, scene, data, cfg = self.mode, self.scene, self.data, self.config
         command = mode.command(action)
         start = self.position
-        model, qpos, dt = scene.model, scene.uav_qpos, model_timestep(scene)
-        mode.begin(command, start, self.velocity, dt * np.arange(1, cfg.substeps + 1))
+        model, qpos, times = scene.model, scene.uav_qpos, self._substep_times
+        mode.begin(command, start, self.velocity, times)
         collision = "none"
-        movers = len(scene.mover_mocap) > 0
-        mover_every = max(1, int(round(MOVER_UPDATE / dt)))
+        movers, mover_every = len(scene.mover_mocap) > 0, self._mover_every
         for k in range(cfg.substeps):
             if movers and k % mover_every == 0:
-                chunk = min(mover_every, cfg.substeps - k) * dt
+                chunk = min(mover_every, cfg.substeps - k) * self._dt
                 data.mocap_pos[scene.mover_mocap] = scene.movers.advance(chunk)
             data.ctrl[:3] = mode.control(k, data.qpos[qpos])
             mujoco.mj_step(model, data)
@@ -238,16 +240,11 @@ MOVER_UPDATE = 0.1
 less than the 0.4 m contact distance of a mover and the UAV, so it cannot pass through the UAV unseen."""
 
 
-def model_timestep(scene: Scene) -> float:
-    return float(scene.model.opt.timestep)
-
-
 def make_action_mode(config: EnvConfig, grid) -> ActionMode:
     """The controller of ``config.action_mode`` on ``grid``, with the UAV's limits."""
     uav = config.scene.uav
     if config.action_mode == DISCRETE:
-        return DiscreteMoves(grid, uav.max_speed, config.move_time, config.position_gain,
-                             servo_lag=uav.mass / uav.velocity_gain)
+        return DiscreteMoves(grid, config.move_time, config.position_gain, servo_lag=uav.mass / uav.velocity_gain)
     return VelocityCommand(uav.max_speed)
 
 

@@ -31,7 +31,7 @@ from .factory import ALGORITHM_CLASSES, build_model, freeze_extractor, make_vec_
 from .loading import save_model, vecnormalize_path
 from .plots import plot_curves
 from .presets import ALGORITHMS, load_preset, merge
-from .run_state import EVAL_COLUMNS, Progress, RunFolderError  # noqa: F401  (re-exported)
+from .run_state import Progress, RunFolderError
 
 
 @dataclass(frozen=True)
@@ -199,11 +199,11 @@ class AlgorithmRun:
         self.plot()
         return self.rows
 
-    def _start_model(self, k: int, first: int, venv):
+    def _start_model(self, k: int, venv):
         """(model, stage_start): resumed inside stage k, carried from the previous stage, or new."""
         state = self.progress.state
         if state.current == k:
-            model, point = self.progress.resume_point(lambda path: self._load(path, venv))
+            model = self.progress.resume_point(lambda path: self._load(path, venv))
             if model is not None:
                 return model, state.stage_start
         previous = [j for j in state.done if j < k]
@@ -218,7 +218,7 @@ class AlgorithmRun:
     def _run_stage(self, k: int, first: int) -> None:
         cfg, perm = self.config, self.config.stages[k]
         venv = make_vec_env(perm, self.preset, cfg.seed + 7919 * k, cfg.n_envs, cfg.vec)
-        model, stage_start = self._start_model(k, first, venv)
+        model, stage_start = self._start_model(k, venv)
         self.progress.clean_after_resume()
         if cfg.freeze_extractor and k > first:
             freeze_extractor(model)
@@ -281,7 +281,6 @@ def summarise(results: dict[str, list[dict]]) -> dict:
             entry["final"] = {k: _number(k, v) for k, v in row.items()}
         out[algorithm] = per_stage
     return out
-
 
 
 _COUNTS = ("stage", "timesteps", "stage_timesteps", "episodes")

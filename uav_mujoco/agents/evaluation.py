@@ -38,9 +38,6 @@ class EvalResult:
         return asdict(self)
 
 
-OUTCOMES = ("success", "static", "dynamic", "timeout")
-
-
 def outcome(info: dict) -> str:
     """How an episode ended, from its last info: 'success', 'static' or 'dynamic' (collision), 'timeout'."""
     if info["is_success"]:

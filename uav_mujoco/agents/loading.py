@@ -59,6 +59,16 @@ class LoadedModel:
     path: Path
     meta: dict
 
+    def make_env(self, permutation: str):
+        """The env this model flies: its algorithm's reward and action mode, its map channels."""
+        return _model_env(permutation, self.algorithm, self.meta["map_channels"])
+
+
+def _model_env(permutation: str, algorithm: str, channels):
+    from ..nav_env import make_env
+    from ..sensor import MapConfig
+    return make_env(permutation, preset=algorithm, map=MapConfig(channels=tuple(channels)))
+
 
 def resolve_model_path(path: str | Path) -> Path:
     """A model zip itself, or the ``model.zip`` of a policy folder."""
@@ -86,12 +96,9 @@ def load_model(path: str | Path, algorithm: str | None = None) -> LoadedModel:
     stats = vecnormalize_path(path)
     vec_normalize = None
     meta.setdefault("map_channels", ["occupancy"])
-    if stats.exists():
-        from ..nav_env import make_env
-        from ..sensor import MapConfig
-        channels = tuple(meta["map_channels"])
-        env_fn = lambda: make_env("perm1", preset=algorithm, map=MapConfig(channels=channels))  # noqa: E731
-        vec_normalize = VecNormalize.load(str(stats), DummyVecEnv([env_fn]))
+    if stats.exists():  # the statistics' wrapper needs an env of the model's spaces
+        channels = meta["map_channels"]
+        vec_normalize = VecNormalize.load(str(stats), DummyVecEnv([lambda: _model_env("perm1", algorithm, channels)]))
         vec_normalize.training = False
         vec_normalize.norm_reward = False
     return LoadedModel(algorithm, model, vec_normalize, path, meta)

@@ -82,12 +82,12 @@ def validate(preset: dict[str, Any]) -> None:
     from ..rewards import REWARD_PRESETS
     if preset.get("reward") not in REWARD_PRESETS:
         raise ConfigError(f"reward={preset.get('reward')!r} is invalid: must be one of {', '.join(REWARD_PRESETS)}")
-    from ..sensor import MAP_CHANNELS
+    from ..sensor import MAP_CHANNELS, MapConfig
     channels = preset.get("map_channels", ["occupancy"])
-    if not isinstance(channels, (list, tuple)) or not channels or any(c not in MAP_CHANNELS for c in channels) \
-            or len(set(channels)) != len(channels):
-        raise ConfigError(f"map_channels={channels!r} is invalid: must be a list of distinct channels from "
+    if not isinstance(channels, (list, tuple)):
+        raise ConfigError(f"map_channels={channels!r} is invalid: must be a list of channels from "
                           f"{', '.join(MAP_CHANNELS)}")
+    MapConfig(channels=tuple(channels))  # the map's own check: known, distinct, non-empty
     n_envs = preset.get("n_envs")
     if isinstance(n_envs, bool) or not isinstance(n_envs, int) or n_envs < 1:
         raise ConfigError(f"n_envs={n_envs!r} is invalid: must be an integer >= 1")

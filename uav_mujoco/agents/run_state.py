@@ -20,6 +20,7 @@ from pathlib import Path
 
 from ..atomic import write_bytes_atomic
 from ..errors import ConfigError
+from .loading import vecnormalize_path
 
 EVAL_COLUMNS = ["algorithm", "stage", "permutation", "timesteps", "stage_timesteps", "wall_time", "episodes",
                 "success_rate", "collision_rate", "static_collision_rate", "dynamic_collision_rate",
@@ -131,9 +132,9 @@ class Progress:
         s.current, s.stage_start, s.stage_rows, s.next_eval, s.points = k, stage_start, len(self.rows), first_eval, []
         self._commit()
 
-    def resume_point(self, load) -> tuple[object | None, Point | None]:
-        """The model of the newest readable point of the current stage (``load(path)`` reads one), or
-        (None, None) when none is readable; rows, best, time and next evaluation go back to that point."""
+    def resume_point(self, load):
+        """The model of the newest readable point of the current stage (``load(path)`` reads one), or None
+        when none is readable; rows, best, time and next evaluation go back to that point."""
         for point in reversed(list(self.state.points)):
             path = self.checkpoints / point.checkpoint
             try:
@@ -143,12 +144,12 @@ class Progress:
                               f"falling back to the previous one", RuntimeWarning, stacklevel=2)
                 continue
             self._restore(point)
-            return model, point
+            return model
         if self.state.points:
             warnings.warn(f"no readable checkpoint for stage {self.state.current + 1}: it restarts from its "
                           f"beginning", RuntimeWarning, stacklevel=2)
         self.rows = self.rows[:self.state.stage_rows]
-        return None, None
+        return None
 
     def _restore(self, point: Point) -> None:
         s = self.state
@@ -175,7 +176,6 @@ class Progress:
         s = self.state
         s.done = sorted(set(s.done) | {k})
         s.current, s.points, s.rows, s.wall_time = None, [], len(self.rows), self.wall_time()
-        write_rows(self.eval_path, self.rows)
         self._commit()
         self._remove_orphans()
 
@@ -194,12 +194,13 @@ class Progress:
         if not self.checkpoints.exists():
             return
         keep = {p.checkpoint for p in self.state.points}
-        keep |= {Path(p).stem + "_vecnormalize.pkl" for p in keep}
+        keep |= {vecnormalize_path(p).name for p in keep}
         for path in self.checkpoints.iterdir():
             if path.name not in keep and not path.name.startswith("."):
                 path.unlink(missing_ok=True)
 
     def clean_after_resume(self) -> None:
-        self.rows = self.rows[:self.state.rows]
-        write_rows(self.eval_path, self.rows) if self.eval_path.exists() or self.rows else None
+        """Write back the rows kept by the resume (uncommitted ones dropped) and delete orphan checkpoints."""
+        if self.eval_path.exists() or self.rows:
+            write_rows(self.eval_path, self.rows)
         self._remove_orphans()
