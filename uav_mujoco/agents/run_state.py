@@ -129,7 +129,8 @@ class Progress:
     # -- stage life ----------------------------------------------------------------------------------
     def begin_stage(self, k: int, stage_start: int, first_eval: int) -> None:
         s = self.state
-        s.current, s.stage_start, s.stage_rows, s.next_eval, s.points = k, stage_start, len(self.rows), first_eval, []
+        s.current, s.stage_start, s.next_eval, s.points = k, stage_start, first_eval, []
+        s.stage_rows = s.rows = len(self.rows)  # a stage restarted after unreadable checkpoints drops its rows
         self._commit()
 
     def resume_point(self, load):
