@@ -213,3 +213,22 @@ def test_state_file_round_trip_and_version_check(tmp_path):
         warnings.simplefilter("error")
         with pytest.raises(RunFolderError, match="unreadable"):
             run_state.RunState.from_json("{", tmp_path / "state.json")
+
+
+def test_a_stage_whose_checkpoints_are_all_unreadable_restarts_and_stays_resumable(tmp_path, monkeypatch, reference):
+    folder = tmp_path / "dqn"
+    with monkeypatch.context() as m:
+        _interrupt(m, "on_step", "before", 560)  # in stage 1, after the evaluations at 200 and 400
+        with pytest.raises(Interrupt):
+            _run(_config(), folder)
+    for point in json.loads((folder / "state.json").read_text())["points"]:
+        path = folder / "checkpoints" / point["checkpoint"]
+        path.write_bytes(path.read_bytes()[:100])
+    with monkeypatch.context() as m:
+        _interrupt(m, "on_step", "before", 20)  # killed again soon after the stage restarted
+        with pytest.warns(RuntimeWarning, match="no readable checkpoint for stage 1"), pytest.raises(Interrupt):
+            _run(_config(), folder)
+    state = json.loads((folder / "state.json").read_text())
+    assert state["rows"] == len(run_state.load_rows(folder / "eval.csv")) == 0
+    _run(_config(), folder)  # resumes without a RunFolderError
+    assert _steps(folder) == _steps(reference)
