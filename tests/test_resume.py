@@ -134,12 +134,18 @@ def test_best_score_and_wall_time_persist_across_a_resume(tmp_path, monkeypatch)
     assert final["best"]["0"] >= best_before["0"]
 
 
-def test_a_truncated_latest_checkpoint_falls_back_to_the_previous_one(tmp_path, monkeypatch, reference):
+def _killed_after_two_checkpoints(tmp_path, monkeypatch) -> Path:
+    """A run folder interrupted in stage 1 after its evaluations (and checkpoints) at 200 and 400 steps."""
     folder = tmp_path / "dqn"
     with monkeypatch.context() as m:
-        _interrupt(m, "on_step", "before", 560)  # in stage 1, after the evaluations at 200 and 400
+        _interrupt(m, "on_step", "before", 560)
         with pytest.raises(Interrupt):
             _run(_config(), folder)
+    return folder
+
+
+def test_a_truncated_latest_checkpoint_falls_back_to_the_previous_one(tmp_path, monkeypatch, reference):
+    folder = _killed_after_two_checkpoints(tmp_path, monkeypatch)
     state = json.loads((folder / "state.json").read_text())
     assert [p["timesteps"] for p in state["points"]] == [200, 400]
     latest = folder / "checkpoints" / state["points"][-1]["checkpoint"]
@@ -216,11 +222,7 @@ def test_state_file_round_trip_and_version_check(tmp_path):
 
 
 def test_a_stage_whose_checkpoints_are_all_unreadable_restarts_and_stays_resumable(tmp_path, monkeypatch, reference):
-    folder = tmp_path / "dqn"
-    with monkeypatch.context() as m:
-        _interrupt(m, "on_step", "before", 560)  # in stage 1, after the evaluations at 200 and 400
-        with pytest.raises(Interrupt):
-            _run(_config(), folder)
+    folder = _killed_after_two_checkpoints(tmp_path, monkeypatch)
     for point in json.loads((folder / "state.json").read_text())["points"]:
         path = folder / "checkpoints" / point["checkpoint"]
         path.write_bytes(path.read_bytes()[:100])
