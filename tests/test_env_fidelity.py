@@ -79,6 +79,18 @@ def test_continuous_mode_keeps_its_period_and_the_velocity_command():
     assert env.data.ctrl[0] == pytest.approx(0.5 * env.config.scene.uav.max_speed)
 
 
+def test_command_speed_scales_the_continuous_action_and_is_checked():
+    env = UavNavEnv(permutation="perm1", preset="ddpg", command_speed=2.5)
+    env.reset(seed=0)
+    env.step(np.array([1.0, -0.5, 0.0]))
+    assert env.data.ctrl[:2] == pytest.approx([2.5, -1.25])
+    assert abs(env.velocity[0] - 2.5) < 0.05  # tracked within the 0.2 s step
+    with pytest.raises(ConfigError, match=r"command_speed=5 is invalid: must be <= the UAV's max_speed=4"):
+        UavNavEnv(permutation="perm1", preset="ddpg", command_speed=5)
+    with pytest.raises(ConfigError, match="command_speed=0 is invalid"):
+        UavNavEnv(permutation="perm1", preset="ddpg", command_speed=0)
+
+
 def test_velocity_observation_is_optional():
     assert "velocity" not in UavNavEnv(permutation="perm1").observation_space.spaces
     env = UavNavEnv(permutation="perm1", action_mode="continuous", observe_velocity=True)

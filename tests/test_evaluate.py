@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from uav_mujoco.agents.evaluation import evaluate, outcome
+from uav_mujoco.agents.evaluation import evaluate, model_policy, outcome
 from uav_mujoco.agents.factory import build_model, make_vec_env
 from uav_mujoco.agents.loading import export_policy, infer_algorithm, load_model, save_model, vecnormalize_path
 from uav_mujoco.agents.presets import load_preset
@@ -75,6 +75,40 @@ def test_models_load_with_and_without_vecnormalize(tmp_path, algorithm):
     obs, _ = make_env("perm1").reset(seed=0)
     action, _ = loaded.model.predict({k: v[None] for k, v in obs.items()}, deterministic=True)
     assert np.asarray(action).shape[0] == 1
+
+
+def test_a_preset_env_table_reaches_training_saving_and_loading(tmp_path):
+    from uav_mujoco.agents.loading import env_meta
+    from uav_mujoco.agents.presets import merge, parse_assignment
+    preset = merge(load_preset("ddpg"), parse_assignment("env.command_speed=2.5"))
+    preset = merge(preset, parse_assignment("env.observe_velocity=true"))
+    preset["hyperparameters"].update({"learning_starts": 10, "buffer_size": 200, "batch_size": 16, "train_freq": 16})
+    venv = make_vec_env("perm1", preset, seed=0, n_envs=1)
+    assert "velocity" in venv.observation_space.spaces
+    model = build_model(preset, venv, seed=0)
+    assert model.policy.actor.features_extractor.with_velocity
+    model.learn(48)
+    path = tmp_path / "m.zip"
+    save_model(model, path, venv)
+    folder = export_policy(path, tmp_path / "policy", {"algorithm": "ddpg", **env_meta(preset)})
+    loaded = load_model(folder)
+    env = loaded.make_env("perm2").unwrapped
+    assert env.config.command_speed == 2.5 and env.config.observe_velocity
+    result = evaluate(model_policy(loaded.model, None), loaded.make_env("perm1"), 2, 0)
+    assert result.episodes == 2
+
+
+@pytest.mark.parametrize("change, message", [
+    ("env.command_speed=9", "EnvConfig.command_speed=9 is invalid: must be <= the UAV's max_speed=4"),
+    ("env.reward=1", "env.reward is invalid in a preset: it is set by the preset's own keys"),
+    ("env.speed=1", "env.speed is invalid: valid EnvConfig fields are command_speed, control_period"),
+    ("env=3", "key 'env' must be a table of EnvConfig fields"),
+])
+def test_bad_preset_env_tables_are_refused(change, message):
+    from uav_mujoco.agents.presets import merge, parse_assignment
+    from uav_mujoco.errors import ConfigError
+    with pytest.raises(ConfigError, match=message):
+        merge(load_preset("ddpg"), parse_assignment(change))
 
 
 @pytest.mark.parametrize("argv, message", [

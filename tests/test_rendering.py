@@ -65,7 +65,7 @@ def test_overlays_add_the_expected_geoms():
         centres, _ = r.voxel_cells()
         boxes = r.voxel_boxes()
         segments = len(core.episode.path) - 1
-        assert r.added_geoms == len(boxes) + segments + 1
+        assert r.added_geoms == len(boxes) - r.hidden_boxes + segments + 1
         assert 0 < len(boxes) <= len(centres)
         # the boxes cover exactly the occupied voxels: their voxel counts add up
         voxel = core.scene.grid.voxel
@@ -150,8 +150,23 @@ def test_curriculum_video_is_skipped_when_rendering_is_unavailable(monkeypatch, 
         assert recording.record_policy_video(lambda obs: 13, make_env("perm1"), tmp_path / "v.mp4", seed=0) is None
 
 
+def test_gymnasium_render_collection_gathers_the_frames_of_an_episode():
+    env = gym.make(uav_mujoco.ENV_IDS["perm1"], render_mode="rgb_array", render_width=160, render_height=120)
+    env = gym.wrappers.RenderCollection(env)
+    env.reset(seed=0)
+    steps = 0
+    for _ in range(5):
+        steps += 1
+        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        if terminated or truncated:
+            break
+    frames = env.render()
+    assert len(frames) == steps + 1 and frames[0].shape == (120, 160, 3) and frames[0].dtype == np.uint8
+    assert any(not np.array_equal(frames[0], f) for f in frames[1:])
+
+
 def test_gymnasium_record_video_wrapper_works(tmp_path):
-    pytest.importorskip("moviepy")
+    pytest.importorskip("moviepy", reason="the gym-video extra (pip install -e '.[gym-video]')")
     env = gym.make(uav_mujoco.ENV_IDS["perm1"], render_mode="rgb_array", render_width=320, render_height=240)
     env = gym.wrappers.RecordVideo(env, str(tmp_path / "videos"), episode_trigger=lambda i: True, disable_logger=True)
     env.reset(seed=0)

@@ -42,11 +42,11 @@ def main(argv: list[str] | None = None) -> int:
     model = args.run / args.algo / f"stage{k + 1}_{permutation}" / f"{args.which}_model.zip"
     preset = config["presets"][args.algo]
     command = (args.run / "command.txt").read_text().strip() if (args.run / "command.txt").exists() else ""
+    from uav_mujoco.agents.loading import env_meta, export_policy, load_model
     meta = {"algorithm": args.algo, "stage": k + 1, "permutation": permutation, "which": args.which,
             "stages": config["stages"], "variant": preset.get("variant", "paper"),
-            "map_channels": list(preset.get("map_channels", ["occupancy"])), "trained_by": command,
+            **env_meta(preset), "trained_by": command,
             "timesteps": None}
-    from uav_mujoco.agents.loading import export_policy, load_model
     meta["timesteps"] = int(load_model(model, args.algo).model.num_timesteps)
     print(export_policy(model, args.out, meta))
     return 0

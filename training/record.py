@@ -5,7 +5,8 @@
     python training/record.py --model runs/X/ppo/stage1_perm1/best_model.zip --permutation perm1
     python training/record.py --policy random --camera overview --gif
 
-Writes renders/<name>_ep<i>.mp4 (and .gif with --gif) and renders/<name>_sheet.png, a contact sheet.
+Writes OUT/<name>_ep<i>.mp4 (and .gif with --gif) and OUT/<name>_sheet.png, a contact sheet, where OUT is
+--out-dir (default outputs/videos/, git-ignored).
 """
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ import numpy as np
 
 def parser() -> argparse.ArgumentParser:
     from uav_mujoco.env_config import PERMUTATIONS
+    from uav_mujoco.paths import VIDEOS
     from uav_mujoco.recording import CAMERAS
     p = argparse.ArgumentParser(prog="record.py", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -35,7 +37,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--no-voxels", action="store_true", help="do not draw the local voxel map")
     p.add_argument("--wire-voxels", action="store_true", help="draw static voxels as outlines (faster)")
     p.add_argument("--gif", action="store_true", help="also write a gif")
-    p.add_argument("--out-dir", type=Path, default=Path("renders"))
+    p.add_argument("--out-dir", type=Path, default=VIDEOS, help=f"output folder (default {VIDEOS}/)")
     p.add_argument("--name", default=None, help="file name stem (default: from the policy and permutation)")
     return p
 

@@ -219,11 +219,9 @@ def main(argv: list[str] | None = None) -> int:
         results = run_curriculum(config, run_dir, command=command, progress_bar=not args.no_progress)
     except RunFolderError as error:
         p.error(str(error))
-    for algorithm, rows in results.items():
-        finals = {}
-        for row in rows:
-            finals[row["permutation"]] = float(row["success_rate"])
-        print(f"{algorithm}: final evaluation success per stage {finals}", flush=True)
+    from uav_mujoco.agents.reporting import results_table
+    print(f"\nfinal evaluation of each stage ({config.eval_episodes} held-out episodes; "
+          f"results in {run_dir}):\n{results_table(results)}", flush=True)
     return 0
 
 

@@ -47,6 +47,10 @@ class EnvConfig:
     position_gain: float = 5.0
     """Discrete mode: proportional correction toward the reference position, in 1/s, added to the
     reference velocity (see ``actions.DiscreteMoves.control``)."""
+    command_speed: float | None = None
+    """Continuous mode: the velocity in m/s per axis that an action component of 1 commands; None takes the
+    UAV's ``max_speed`` (4 m/s). The paper maps u in [-1, 1]^3 to velocity commands without giving the
+    scale; 2.5 m/s moves the UAV at most one voxel (0.5 m) per axis in a 0.2 s step, as Eq. 1 does."""
     observe_velocity: bool = False
     """Add ``obs["velocity"]``, the UAV's velocity in m/s (off: the paper's observation)."""
     max_episode_steps: int = 100
@@ -73,6 +77,11 @@ class EnvConfig:
         if isinstance(self.move_share, bool) or not isinstance(self.move_share, (int, float)) \
                 or not 0.0 < self.move_share <= 1.0:
             fail(owner, "move_share", self.move_share, "must be a number in (0, 1]")
+        if self.command_speed is not None:
+            check_positive(owner, "command_speed", self.command_speed)
+            if self.command_speed > self.scene.uav.max_speed:
+                fail(owner, "command_speed", self.command_speed,
+                     f"must be <= the UAV's max_speed={self.scene.uav.max_speed:g} m/s (its actuators' range)")
         if not isinstance(self.observe_velocity, bool):
             fail(owner, "observe_velocity", self.observe_velocity, "must be True or False")
         substeps = self.period / self.scene.timestep
@@ -100,6 +109,11 @@ class EnvConfig:
     def period(self) -> float:
         """Seconds per env step: ``control_period``, or the action mode's default when it is None."""
         return DEFAULT_PERIODS[self.action_mode] if self.control_period is None else float(self.control_period)
+
+    @property
+    def speed_scale(self) -> float:
+        """Continuous mode: m/s per unit of action (``command_speed`` or the UAV's max_speed)."""
+        return self.scene.uav.max_speed if self.command_speed is None else float(self.command_speed)
 
     @property
     def substeps(self) -> int:

@@ -2,13 +2,18 @@
 from __future__ import annotations
 
 import functools
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
+
+if TYPE_CHECKING:
+    import trimesh
 
 
 def quadrotor_mesh(span: float = 0.34, body_height: float = 0.05) -> trimesh.Trimesh:
     """An X-frame quadrotor centred at the origin; ``span`` is the rotor-centre to rotor-centre diagonal."""
+    import trimesh  # imported when a mesh is built (half a second): importing the package stays fast
+
     arm = span / 2.0
     parts = [trimesh.creation.box((0.32 * span, 0.22 * span, body_height))]
     rotor_radius = 0.22 * span

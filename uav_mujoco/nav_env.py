@@ -245,7 +245,7 @@ def make_action_mode(config: EnvConfig, grid) -> ActionMode:
     uav = config.scene.uav
     if config.action_mode == DISCRETE:
         return DiscreteMoves(grid, config.move_time, config.position_gain, servo_lag=uav.mass / uav.velocity_gain)
-    return VelocityCommand(uav.max_speed)
+    return VelocityCommand(config.speed_scale)
 
 
 def make_env(permutation: str, preset: str | None = None, **overrides: Any) -> gym.Env:

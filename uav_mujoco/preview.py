@@ -1,6 +1,6 @@
 """Offscreen preview of a scene as a PNG from the overview camera.
 
-    python -m uav_mujoco.preview --kind static --movers 4 --seed 0 --out renders/preview_static.png
+    python -m uav_mujoco.preview --kind static --movers 4 --seed 0 --out outputs/previews/static.png
 """
 from __future__ import annotations
 
@@ -16,8 +16,10 @@ import numpy as np
 from .atomic import write_bytes_atomic
 from .errors import ConfigError
 from .gl import RenderingUnavailable, fast_render_flags, make_renderer
+from .paths import PREVIEWS
 from .scene import Scene, build_scene
 from .scene_config import SCENE_KINDS, SceneConfig
+from .spawn import free_point_near
 
 
 def render_scene(scene: Scene, width: int = 960, height: int = 720, camera: str = "overview",
@@ -51,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--width", type=int, default=960)
     p.add_argument("--height", type=int, default=720)
-    p.add_argument("--out", type=Path, default=None, help="PNG path (default renders/preview_<kind>.png)")
+    p.add_argument("--out", type=Path, default=None, help=f"PNG path (default {PREVIEWS}/preview_<kind>.png)")
     args = p.parse_args(argv)
     try:
         scene = build_scene(SceneConfig(kind=args.kind, n_movers=args.movers), np.random.default_rng(args.seed))
@@ -60,11 +62,12 @@ def main(argv: list[str] | None = None) -> int:
     if not (16 <= args.width <= 4096 and 16 <= args.height <= 4096):
         p.error(f"--width/--height={args.width}x{args.height} is invalid: each must be in [16, 4096]")
     try:
-        frame = render_scene(scene, args.width, args.height, uav_pos=(0.0, 0.0, 1.0))
+        uav = free_point_near(scene, (0.0, 0.0, 1.0))  # near the centre, never inside or touching a wall
+        frame = render_scene(scene, args.width, args.height, uav_pos=uav)
     except RenderingUnavailable as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    print(save_png(frame, args.out or Path("renders") / f"preview_{args.kind}.png"))
+    print(save_png(frame, args.out or PREVIEWS / f"preview_{args.kind}.png"))
     return 0
 
 

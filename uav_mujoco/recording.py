@@ -1,10 +1,14 @@
 """Offscreen rendering of rollouts: cameras, overlays drawn into the scene, mp4/gif videos, contact sheets.
 
 Rendering is apart from ``env.step``: a ``RolloutRenderer`` reads an env's state after each step. The
-overlays are extra geoms added to the renderer's scene after ``update_scene``: the goal marker (a ring
-around the scene's goal sphere), the flown trail, the UAV's current local voxel map (translucent boxes, one
-per vertical run of occupied voxels; static voxels blue, mover voxels orange; voxels outside the arena
-are not drawn) and optionally the A* path.
+overlays are extra geoms added to the renderer's scene after ``update_scene``: the goal region (a
+translucent sphere of radius ``goal_epsilon``), the flown trail, the UAV's current local voxel map
+(translucent boxes, one per vertical run of occupied voxels; static voxels blue, mover voxels orange; voxels
+outside the arena are not drawn) and optionally the A* path.
+
+The chase camera keeps the UAV in view: a ray cast from the UAV back to the camera pulls the camera in
+when a static obstacle or an arena wall lies between them, and voxel boxes on the line of sight are left
+out (``uav_pixels`` measures what is seen).
 """
 from __future__ import annotations
 
@@ -30,6 +34,10 @@ _TRAIL_RGBA = np.array([0.2, 0.9, 0.3, 0.9], dtype=np.float32)
 _PATH_RGBA = np.array([0.95, 0.9, 0.2, 0.8], dtype=np.float32)
 _GOAL_RGBA = np.array([1.0, 0.15, 0.15, 0.5], dtype=np.float32)
 _EYE = np.eye(3).ravel()
+_STATIC_GROUP = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)
+"""Geom group of the static obstacles and the arena walls: what the chase camera must not sit behind."""
+_CAMERA_MARGIN = 0.15
+_CAMERA_MIN_DISTANCE = 0.35
 
 
 @dataclass(frozen=True)
@@ -63,7 +71,10 @@ class RolloutRenderer:
         self._renderer = None
         self._model = None
         self._trail: list[np.ndarray] = []
+        self._eye: np.ndarray | None = None
         self.added_geoms = 0
+        self.hidden_boxes = 0
+        """Voxel boxes of the last frame left out because they lay between the chase camera and the UAV."""
 
     def reset_trail(self) -> None:
         self._trail = []
@@ -83,10 +94,50 @@ class RolloutRenderer:
         r = self._renderer
         r.update_scene(env.data, camera=CAMERAS[self.camera])
         fast_render_flags(r.scene)
+        self._eye = self._keep_in_view(r.scene, position) if self.camera == "chase" else None
         before = r.scene.ngeom
         self._draw(r.scene)
         self.added_geoms = r.scene.ngeom - before
         return r.render().copy()
+
+    def uav_pixels(self, threshold: int = 24) -> int:
+        """Pixels of the last frame that show the UAV: those that change by more than ``threshold`` (of 255)
+        when its visual mesh is made invisible in the same scene, overlays included."""
+        r = self._renderer
+        if r is None:
+            raise RuntimeError("uav_pixels() after frame()")
+        geom = mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_GEOM, "uav_visual")
+        mine = [g for g in r.scene.geoms[:r.scene.ngeom]
+                if g.objtype == int(mujoco.mjtObj.mjOBJ_GEOM) and g.objid == geom]
+        seen = r.render().astype(np.int16)
+        alphas = [float(g.rgba[3]) for g in mine]
+        for g in mine:
+            g.rgba[3] = 0.0
+        try:
+            hidden = r.render().astype(np.int16)
+        finally:
+            for g, alpha in zip(mine, alphas):
+                g.rgba[3] = alpha
+        return int(np.count_nonzero(np.abs(seen - hidden).max(axis=2) > threshold))
+
+    # -- camera --------------------------------------------------------------------------------------
+    def _keep_in_view(self, scene: mujoco.MjvScene, target: np.ndarray) -> np.ndarray:
+        """Pull the chase camera in along its line of sight when a static obstacle (or the arena's walls)
+        lies between it and the UAV: a ray cast from the UAV back to the camera. Returns the eye."""
+        env = self.env
+        eye = np.array(scene.camera[0].pos, dtype=float)
+        offset = eye - target
+        length = float(np.linalg.norm(offset))
+        if length < 1e-9:
+            return eye
+        direction = offset / length
+        hit = np.zeros(1, dtype=np.int32)
+        distance = mujoco.mj_ray(self._model, env.data, target, direction, _STATIC_GROUP, 1, env.scene.uav_body, hit)
+        if 0.0 <= distance < length + _CAMERA_MARGIN:
+            eye = target + direction * max(_CAMERA_MIN_DISTANCE, distance - _CAMERA_MARGIN)
+            for camera in scene.camera:  # both eyes of the (mono) stereo pair
+                camera.pos[:] = eye
+        return eye
 
     # -- overlays ------------------------------------------------------------------------------------
     def _draw(self, scene: mujoco.MjvScene) -> None:
@@ -138,7 +189,13 @@ class RolloutRenderer:
 
     def _draw_voxels(self, scene: mujoco.MjvScene) -> None:
         wire = self.overlays.voxel_style == "wire"
-        for centre, half, mover in self.voxel_boxes():
+        boxes = self.voxel_boxes()
+        self.hidden_boxes = 0
+        if self._eye is not None:  # no overlay box between the camera and the UAV
+            target = self.env.data.qpos[self.env.scene.uav_qpos]
+            shown = [b for b in boxes if not _segment_hits_box(self._eye, target, b[0], b[1] + _UAV_HALF)]
+            self.hidden_boxes, boxes = len(boxes) - len(shown), shown
+        for centre, half, mover in boxes:
             if mover:
                 self._add(scene, mujoco.mjtGeom.mjGEOM_BOX, half, centre, _EYE, _MOVER_RGBA)
             elif wire:
@@ -174,6 +231,27 @@ class RolloutRenderer:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+_UAV_HALF = 0.2
+"""Margin around an overlay box for the line-of-sight test, about the UAV's visual half span."""
+
+
+def _segment_hits_box(a: np.ndarray, b: np.ndarray, centre: np.ndarray, half: np.ndarray) -> bool:
+    """Whether the segment a-b crosses the axis-aligned box (slab test)."""
+    d = b - a
+    lo, hi = centre - half - a, centre + half - a
+    t0, t1 = 0.0, 1.0
+    for axis in range(3):
+        if abs(d[axis]) < 1e-12:
+            if lo[axis] > 0.0 or hi[axis] < 0.0:
+                return False
+            continue
+        near, far = sorted((lo[axis] / d[axis], hi[axis] / d[axis]))
+        t0, t1 = max(t0, near), min(t1, far)
+        if t0 > t1:
+            return False
+    return True
 
 
 def play_episode(env, policy: Callable, renderer: RolloutRenderer, seed: int,

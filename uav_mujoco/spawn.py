@@ -32,6 +32,17 @@ def spawn_candidates(scene: Scene, clearance: float) -> np.ndarray:
     return erode(scene.free_region, cells)
 
 
+def free_point_near(scene: Scene, point, clearance: float = 0.5) -> np.ndarray:
+    """The centre of the spawnable voxel (``spawn_candidates``) nearest to ``point``: a place where the
+    UAV is in free space and can be seen (previews, scripted starts)."""
+    free = spawn_candidates(scene, clearance)
+    if not free.any():
+        free = scene.free_region
+    index = np.argwhere(free)
+    centres = scene.grid.centre_of(index)
+    return centres[int(np.argmin(np.linalg.norm(centres - np.asarray(point, dtype=float), axis=1)))]
+
+
 def sample_episode(scene: Scene, rng: np.random.Generator, distance: float, tolerance: float,
                    clearance: float, avoid=(), avoid_radius: float = 0.0, goal_avoid_radius: float = 0.0,
                    planner: GridPlanner | None = None) -> Episode:

@@ -31,6 +31,7 @@ from .factory import ALGORITHM_CLASSES, build_model, freeze_extractor, make_vec_
 from .loading import save_model, vecnormalize_path
 from .plots import plot_curves
 from .presets import ALGORITHMS, load_preset, merge
+from .reporting import Reporter, stage_label, stage_line
 from .run_state import Progress, RunFolderError
 
 
@@ -122,6 +123,7 @@ class StageCallback(BaseCallback):
 
     def _on_step(self) -> bool:
         progress = self.runner.progress
+        self.runner.reporter.advance(self.model.num_timesteps - self.stage_start)
         if self.model.num_timesteps - self.stage_start < progress.state.next_eval:
             return True
         row = self.runner.evaluate(self.model, self.training_env, self.stage, self.permutation, self.stage_start)
@@ -134,10 +136,10 @@ class StageCallback(BaseCallback):
 class AlgorithmRun:
     """Trains one algorithm through the stages of a RunConfig, inside ``folder``."""
 
-    def __init__(self, config: RunConfig, algorithm: str, folder: Path, progress_bar: bool = True):
+    def __init__(self, config: RunConfig, algorithm: str, folder: Path, reporter: Reporter | None = None):
         self.config, self.algorithm, self.folder = config, algorithm, Path(folder)
         self.preset = config.preset(algorithm)
-        self.progress_bar = progress_bar
+        self.reporter = reporter or Reporter(bar=False)
         self.progress = Progress(self.folder)
 
     @property
@@ -162,6 +164,10 @@ class AlgorithmRun:
         if row["success_rate"] > best.get(str(k), -1.0):
             best[str(k)] = row["success_rate"]
             save_model(model, self.stage_dir(k) / "best_model.zip", venv)
+        self.reporter.evaluation(self.label(k), row, self.config.steps_per_stage, best[str(k)])
+
+    def label(self, k: int) -> str:
+        return stage_label(self.algorithm, self.config.stages[k], k, len(self.config.stages))
 
     def evaluate(self, model, venv, k: int, permutation: str, stage_start: int) -> dict:
         """A periodic evaluation, committed together with a checkpoint (see ``run_state``)."""
@@ -225,9 +231,12 @@ class AlgorithmRun:
         model.set_logger(configure(str(self.folder / "logs" / self.stage_dir(k).name), ["csv", "tensorboard"]))
         remaining = cfg.steps_per_stage - (model.num_timesteps - stage_start)
         callback = StageCallback(self, k, perm, stage_start)
+        wall_start = self.progress.wall_time()
         if remaining > 0 and not self.threshold_reached(k):
+            self.reporter.start_stage(self.label(k), cfg.steps_per_stage, model.num_timesteps - stage_start)
             model.learn(total_timesteps=remaining, reset_num_timesteps=False, callback=callback,
-                        progress_bar=self.progress_bar, log_interval=1 if self.algorithm == "ppo" else 10)
+                        log_interval=1 if self.algorithm == "ppo" else 10)
+            self.reporter.close_bar()
         last = self.rows[-1] if self.rows else None
         if last is None or int(last["stage"]) != k + 1 or int(last["timesteps"]) != model.num_timesteps:
             row = self._evaluate_row(model, venv, k, perm, stage_start)  # the stage's closing evaluation
@@ -239,6 +248,10 @@ class AlgorithmRun:
         self.progress.finish_stage(k)
         venv.close()
         self.plot()
+        reason = (f"success reached {cfg.advance_threshold:g}" if self.threshold_reached(k)
+                  else "budget spent")
+        self.reporter.line(stage_line(self.label(k), self.rows[-1], self.progress.state.best.get(str(k), 0.0),
+                                      self.progress.wall_time() - wall_start, reason))
 
     def _record(self, model, venv, k: int, perm: str) -> None:
         try:
@@ -255,16 +268,17 @@ class AlgorithmRun:
 
 
 def run_curriculum(config: RunConfig, run_dir: str | Path, command: str = "", progress_bar: bool = True,
-                   ) -> dict[str, list[dict]]:
+                   reporter: Reporter | None = None) -> dict[str, list[dict]]:
     """Train each algorithm of ``config`` in ``run_dir``/<algo>; resumes whatever the folder already holds."""
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     if not (run_dir / "config.json").exists():
         write_bytes_atomic(run_dir / "config.json", config.to_json().encode())
         write_bytes_atomic(run_dir / "command.txt", (command + "\n").encode())
+    reporter = reporter or Reporter(bar=progress_bar)
     results = {}
     for algorithm in config.algorithms:
-        results[algorithm] = AlgorithmRun(config, algorithm, run_dir / algorithm, progress_bar).run()
+        results[algorithm] = AlgorithmRun(config, algorithm, run_dir / algorithm, reporter).run()
     write_bytes_atomic(run_dir / "summary.json", json.dumps(summarise(results), indent=2).encode())
     return results
 

@@ -14,6 +14,9 @@ for not flying into a wall, so the 27 voxels around the UAV (the centre 3x3x3 bl
 go to the heads as raw bits (``neighbours=True``): a move into an occupied voxel is then one weight away
 from its consequence. Behaviour cloning of the A* follower on permutation 2 reached 0.79 success without
 them and 0.87 with them (one seed each).
+
+Where the observation holds the UAV's velocity (``EnvConfig.observe_velocity``), it joins the goal
+MLP's input, scaled by the UAV's top speed (half the space's bound).
 """
 from __future__ import annotations
 
@@ -48,7 +51,11 @@ class VoxelExtractor(BaseFeaturesExtractor):
             nn.Linear(c2 * side ** 3, map_features), nn.ReLU(),
         )
         # the goal enters as (g / scale, g / |g|, |g| / scale): the direction is what the action depends on
-        self.goal_net = nn.Sequential(nn.Linear(7, goal_features), nn.ReLU(),
+        self.with_velocity = "velocity" in observation_space.spaces
+        if self.with_velocity:
+            speed = torch.as_tensor(observation_space["velocity"].high, dtype=torch.float32) / 2.0
+            self.register_buffer("velocity_scale", speed.clamp_min(1e-6))
+        self.goal_net = nn.Sequential(nn.Linear(10 if self.with_velocity else 7, goal_features), nn.ReLU(),
                                       nn.Linear(goal_features, goal_features), nn.ReLU())
         self.goal_scale = goal_scale
 
@@ -56,7 +63,10 @@ class VoxelExtractor(BaseFeaturesExtractor):
         voxels = observations["map"].float()
         goal = observations["goal"].float()
         norm = goal.norm(dim=1, keepdim=True)
-        goal_in = torch.cat([goal / self.goal_scale, goal / norm.clamp_min(1e-6), norm / self.goal_scale], dim=1)
+        inputs = [goal / self.goal_scale, goal / norm.clamp_min(1e-6), norm / self.goal_scale]
+        if self.with_velocity:
+            inputs.append(observations["velocity"].float() / self.velocity_scale)
+        goal_in = torch.cat(inputs, dim=1)
         parts = [self.map_net(voxels), self.goal_net(goal_in)]
         if self.neighbours:
             c = self._centre

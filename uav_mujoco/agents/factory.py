@@ -34,10 +34,11 @@ ALGORITHM_CLASSES = {"ppo": PPO, "dqn": DQN, "ddpg": DDPGTwoRates}
 
 
 def preset_env(permutation: str, preset: dict[str, Any]) -> gym.Env:
-    """The env an algorithm preset trains and is evaluated on: its reward, action mode and map channels."""
+    """The env an algorithm preset trains and is evaluated on: its reward, action mode, map channels and
+    ``env`` table (EnvConfig fields)."""
     channels = tuple(preset.get("map_channels", ("occupancy",)))
     return make_env(permutation, reward=preset["reward"], action_mode=preset["action_mode"],
-                    map=MapConfig(channels=channels))
+                    map=MapConfig(channels=channels), **preset.get("env", {}))
 
 
 def env_factory(permutation: str, preset: dict[str, Any], seed: int) -> Callable[[], gym.Env]:
@@ -68,6 +69,8 @@ def policy_kwargs(preset: dict[str, Any]) -> dict[str, Any]:
     policy = dict(preset.get("policy", {}))
     kwargs: dict[str, Any] = {"features_extractor_class": VoxelExtractor,
                               "net_arch": list(policy.get("net_arch", [128, 128]))}
+    if "n_critics" in policy:
+        kwargs["n_critics"] = int(policy["n_critics"])
     if "weight_decay" in preset["hyperparameters"]:
         kwargs["optimizer_kwargs"] = {"weight_decay": preset["hyperparameters"]["weight_decay"]}
     return kwargs

@@ -60,14 +60,21 @@ class LoadedModel:
     meta: dict
 
     def make_env(self, permutation: str):
-        """The env this model flies: its algorithm's reward and action mode, its map channels."""
-        return _model_env(permutation, self.algorithm, self.meta["map_channels"])
+        """The env this model flies: its algorithm's reward and action mode, its map channels and the
+        EnvConfig fields of its preset's ``env`` table."""
+        return _model_env(permutation, self.algorithm, self.meta)
 
 
-def _model_env(permutation: str, algorithm: str, channels):
+def _model_env(permutation: str, algorithm: str, meta: dict):
     from ..nav_env import make_env
     from ..sensor import MapConfig
-    return make_env(permutation, preset=algorithm, map=MapConfig(channels=tuple(channels)))
+    return make_env(permutation, preset=algorithm, map=MapConfig(channels=tuple(meta["map_channels"])),
+                    **meta.get("env", {}))
+
+
+def env_meta(preset: dict) -> dict:
+    """What a saved model needs to rebuild its env: ``map_channels`` and the ``env`` table of its preset."""
+    return {"map_channels": list(preset.get("map_channels", ["occupancy"])), "env": dict(preset.get("env", {}))}
 
 
 def resolve_model_path(path: str | Path) -> Path:
@@ -83,7 +90,7 @@ def resolve_model_path(path: str | Path) -> Path:
 
 def load_model(path: str | Path, algorithm: str | None = None) -> LoadedModel:
     """Load a model zip or a policy folder, with its VecNormalize statistics where it has them, and the
-    map channels it was trained with (``meta["map_channels"]``, from policy.json or its run folder)."""
+    env it was trained with (``meta["map_channels"]`` and ``meta["env"]``, from policy.json or its run folder)."""
     path = resolve_model_path(path)
     meta_path = path.parent / POLICY_FILE
     meta = json.loads(meta_path.read_text()) if path.name == MODEL_FILE and meta_path.exists() else {}
@@ -97,15 +104,14 @@ def load_model(path: str | Path, algorithm: str | None = None) -> LoadedModel:
     vec_normalize = None
     meta.setdefault("map_channels", ["occupancy"])
     if stats.exists():  # the statistics' wrapper needs an env of the model's spaces
-        channels = meta["map_channels"]
-        vec_normalize = VecNormalize.load(str(stats), DummyVecEnv([lambda: _model_env("perm1", algorithm, channels)]))
+        vec_normalize = VecNormalize.load(str(stats), DummyVecEnv([lambda: _model_env("perm1", algorithm, meta)]))
         vec_normalize.training = False
         vec_normalize.norm_reward = False
     return LoadedModel(algorithm, model, vec_normalize, path, meta)
 
 
 def _run_folder_meta(path: Path, algorithm: str) -> dict:
-    """The map channels a model inside a curriculum run folder was trained with (from its config.json)."""
+    """The env settings a model inside a curriculum run folder was trained with (from its config.json)."""
     for folder in list(path.parents)[:4]:
         config = folder / "config.json"
         if config.exists():
@@ -113,7 +119,7 @@ def _run_folder_meta(path: Path, algorithm: str) -> dict:
                 preset = json.loads(config.read_text())["presets"][algorithm]
             except (json.JSONDecodeError, KeyError, TypeError):
                 return {}
-            return {"map_channels": list(preset.get("map_channels", ["occupancy"]))}
+            return env_meta(preset)
     return {}
 
 

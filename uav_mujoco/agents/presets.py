@@ -12,6 +12,11 @@ ALGORITHMS = ("ppo", "dqn", "ddpg")
 ACTION_MODES = {"ppo": ("discrete", "continuous"), "dqn": ("discrete",), "ddpg": ("continuous",)}
 
 
+ENV_TABLE = "env"
+"""Preset table of EnvConfig fields applied to the algorithm's env (training, evaluation, recording)."""
+ENV_FIXED = ("scene", "map", "reward", "action_mode")
+"""EnvConfig fields a preset sets through its own keys (permutation, map_channels, reward, action_mode)."""
+
 VARIANTS = ("paper", "tuned")
 """``paper``: Table II exactly (``presets/<algo>.toml``). ``tuned``: the settings that learn here within a
 2-core budget (``presets/<algo>_tuned.toml``: the paper preset with the changes it lists)."""
@@ -44,7 +49,11 @@ def _merge(preset: dict[str, Any], changes: dict[str, Any], where: str) -> dict[
     for key, value in changes.items():
         if key not in out and key != "variant":
             raise ConfigError(f"{where} key {key!r} is invalid: valid keys are {', '.join(sorted(out))}")
-        if isinstance(out[key], dict):
+        if key == ENV_TABLE:  # free-form EnvConfig fields, checked by validate()
+            if not isinstance(value, dict):
+                raise ConfigError(f"{where} key {key!r} must be a table of EnvConfig fields")
+            out[key] = {**out[key], **value}
+        elif isinstance(out[key], dict):
             if not isinstance(value, dict):
                 raise ConfigError(f"{where} key {key!r} must be a table of {', '.join(sorted(out[key]))}")
             out[key] = _merge(out[key], value, f"{where} {key}")
@@ -88,9 +97,23 @@ def validate(preset: dict[str, Any]) -> None:
         raise ConfigError(f"map_channels={channels!r} is invalid: must be a list of channels from "
                           f"{', '.join(MAP_CHANNELS)}")
     MapConfig(channels=tuple(channels))  # the map's own check: known, distinct, non-empty
+    env = preset.get(ENV_TABLE, {})
+    from ..env_config import EnvConfig
+    fixed = sorted(set(env) & set(ENV_FIXED))
+    if fixed:
+        raise ConfigError(f"env.{fixed[0]} is invalid in a preset: it is set by the preset's own keys "
+                          f"(permutation, map_channels, reward, action_mode)")
+    unknown = sorted(set(env) - set(EnvConfig.__dataclass_fields__))
+    if unknown:
+        raise ConfigError(f"env.{unknown[0]} is invalid: valid EnvConfig fields are "
+                          f"{', '.join(sorted(set(EnvConfig.__dataclass_fields__) - set(ENV_FIXED)))}")
+    EnvConfig(action_mode=mode, **env)  # the config's own checks name the field and the allowed values
     n_envs = preset.get("n_envs")
     if isinstance(n_envs, bool) or not isinstance(n_envs, int) or n_envs < 1:
         raise ConfigError(f"n_envs={n_envs!r} is invalid: must be an integer >= 1")
+    critics = preset.get("policy", {}).get("n_critics", 1)
+    if isinstance(critics, bool) or not isinstance(critics, int) or not 1 <= critics <= 4:
+        raise ConfigError(f"policy.n_critics={critics!r} is invalid: must be an integer from 1 to 4")
     for key, value in preset["hyperparameters"].items():
         if isinstance(value, bool) or not isinstance(value, (int, float)) or value != value:
             raise ConfigError(f"hyperparameters.{key}={value!r} is invalid: must be a number")

@@ -1,0 +1,88 @@
+"""Regenerate the committed example images under renders/ (the only command that writes there).
+
+    python training/make_examples.py                 # every example
+    python training/make_examples.py --only previews # or: gifs
+
+Previews of the three scene kinds (seed 0, the UAV at the free point nearest the arena's centre) and
+one-episode gifs of the A* follower and of each committed policy in results/policies/, on episode seeds
+outside training and the trainer's evaluation. Every other tool writes under outputs/ by default.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+RENDERS = ROOT / "renders"
+PREVIEWS = (("empty", 0), ("static", 0), ("complex", 4))
+"""(scene kind, movers) of each preview."""
+GIFS = (
+    # (name, policy: a baseline name or a policy folder, permutation, episode seed)
+    ("astar_perm4", "astar", "perm4", 5_000_001),
+    ("ppo_perm6", "results/policies/ppo", "perm6", 5_000_003),
+    ("dqn_perm6", "results/policies/dqn", "perm6", 5_000_003),
+    ("ddpg_perm6", "results/policies/ddpg", "perm6", 5_000_003),
+)
+GIF_SIZE = (400, 300)
+
+
+def make_previews(out: Path) -> list[Path]:
+    import numpy as np
+
+    from uav_mujoco.preview import render_scene, save_png
+    from uav_mujoco.scene import build_scene
+    from uav_mujoco.scene_config import SceneConfig
+    from uav_mujoco.spawn import free_point_near
+    written = []
+    for kind, movers in PREVIEWS:
+        scene = build_scene(SceneConfig(kind=kind, n_movers=movers), np.random.default_rng(0))
+        frame = render_scene(scene, 960, 720, uav_pos=free_point_near(scene, (0.0, 0.0, 1.0)))
+        written.append(save_png(frame, out / f"preview_{kind}.png"))
+    return written
+
+
+def make_gifs(out: Path) -> list[Path]:
+    from uav_mujoco.agents.evaluation import model_policy, outcome
+    from uav_mujoco.agents.loading import load_model
+    from uav_mujoco.baselines import make_baseline
+    from uav_mujoco.nav_env import make_env
+    from uav_mujoco.recording import Overlays, RolloutRenderer, play_episode, write_video
+    written = []
+    for name, source, permutation, seed in GIFS:
+        on_start = None
+        if (ROOT / source).is_dir():
+            loaded = load_model(ROOT / source)
+            env, policy = loaded.make_env(permutation), model_policy(loaded.model, loaded.vec_normalize)
+        else:
+            env = make_env(permutation)
+            policy = make_baseline(source, env)
+            on_start = policy.reset
+        with RolloutRenderer(env, *GIF_SIZE, "chase", Overlays(astar=source == "astar")) as renderer:
+            frames, info = play_episode(env, policy, renderer, seed, on_start)
+        env.close()
+        path = write_video(frames, out / f"{name}.gif", fps=1.0 / env.unwrapped.config.period)
+        print(f"{path}  ({len(frames)} frames, {outcome(info)})", flush=True)
+        written.append(path)
+    return written
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="make_examples.py", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--only", choices=("previews", "gifs"), help="regenerate one kind of example")
+    p.add_argument("--out", type=Path, default=RENDERS, help="folder (default: the committed renders/)")
+    args = p.parse_args(argv)
+    if args.only in (None, "previews"):
+        for path in make_previews(args.out):
+            print(path, flush=True)
+    if args.only in (None, "gifs"):
+        make_gifs(args.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
