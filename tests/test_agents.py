@@ -93,6 +93,15 @@ def test_two_stages_transfer_weights_and_freeze_the_extractor(tmp_path, algorith
     assert {line.split(",")[2] for line in rows[1:]} == {"perm1", "perm2"}
     for metric in ("success_rate", "collision_rate", "mean_path_length", "spl"):
         assert (folder / "plots" / f"{algorithm}_{metric}.png").stat().st_size > 1000
+    # one printed line per evaluation row, a summary per stage, the end table; run-level plots and levels
+    printed = [line for line in result.stdout.splitlines() if line.startswith(f"{algorithm} perm")]
+    evaluations = [line for line in printed if " step " in line]
+    assert len(evaluations) == len(rows) - 1, result.stdout
+    assert sum(" done (" in line for line in printed) == 2
+    assert result.stdout.rstrip().splitlines()[-1].split()[:3] == [algorithm, "2", "perm2"]
+    levels = json.loads((tmp_path / "run" / "baselines.json").read_text())
+    assert levels["perm1"]["astar"]["success_rate"] == 1.0 and set(levels) == {"perm1", "perm2"}
+    assert (tmp_path / "run" / "plots" / "run_success_rate.png").stat().st_size > 1000
     config = json.loads((tmp_path / "run" / "config.json").read_text())
     assert config["presets"][algorithm]["hyperparameters"]["batch_size"] in (32, 64)
     assert "run_curriculum.py" in (tmp_path / "run" / "command.txt").read_text()

@@ -5,6 +5,8 @@ Layout of a run folder::
     RUN/config.json        resolved configuration (every preset value included)
     RUN/command.txt        the command line
     RUN/summary.json       per algorithm and stage: best and final evaluation
+    RUN/baselines.json     greedy and A* on the same evaluation episodes, per stage (the plots' levels)
+    RUN/plots/run_<metric>.png   every algorithm of the run in one figure per metric
     RUN/<algo>/state.json  progress and the last two committed points (see ``run_state``)
     RUN/<algo>/eval.csv    periodic deterministic evaluations on held-out seeds
     RUN/<algo>/checkpoints/stage<k>_<steps>.zip (+ _vecnormalize.pkl)   the last two committed checkpoints
@@ -29,7 +31,7 @@ from ..errors import ConfigError
 from .evaluation import EVAL_SEED_BASE, evaluate, model_policy
 from .factory import ALGORITHM_CLASSES, build_model, freeze_extractor, make_vec_env, preset_env
 from .loading import save_model, vecnormalize_path
-from .plots import plot_curves
+from .plots import plot_curves, plot_run
 from .presets import ALGORITHMS, load_preset, merge
 from .reporting import Reporter, stage_label, stage_line
 from .run_state import Progress, RunFolderError
@@ -280,7 +282,32 @@ def run_curriculum(config: RunConfig, run_dir: str | Path, command: str = "", pr
     for algorithm in config.algorithms:
         results[algorithm] = AlgorithmRun(config, algorithm, run_dir / algorithm, reporter).run()
     write_bytes_atomic(run_dir / "summary.json", json.dumps(summarise(results), indent=2).encode())
+    references = reference_levels(config, run_dir)
+    plot_run(results, run_dir / "plots", references, title=run_dir.name)
     return results
+
+
+REFERENCE_BASELINES = ("greedy", "astar")
+
+
+def reference_levels(config: RunConfig, run_dir: Path) -> dict:
+    """The greedy and A* baselines on the trainer's own evaluation episodes of every stage, computed once
+    per run (``RUN/baselines.json``): the levels the run's plots draw."""
+    path = run_dir / "baselines.json"
+    if path.exists():
+        return json.loads(path.read_text())
+    from ..baselines import make_baseline
+    from ..nav_env import make_env
+    levels: dict = {}
+    for perm in config.stages:
+        for name in REFERENCE_BASELINES:
+            env = make_env(perm)
+            policy = make_baseline(name, env)
+            result = evaluate(policy, env, config.eval_episodes, EVAL_SEED_BASE, policy.reset)
+            env.close()
+            levels.setdefault(perm, {})[name] = result.as_dict()
+    write_bytes_atomic(path, json.dumps(levels, indent=2).encode())
+    return levels
 
 
 def summarise(results: dict[str, list[dict]]) -> dict:
