@@ -46,6 +46,18 @@ def test_extractor_shape_and_gradients_reach_every_layer(channels):
         assert p.grad is not None and p.grad.abs().sum() > 0, name
 
 
+def test_extractor_takes_velocity_and_offset_when_observed():
+    env = UavNavEnv(permutation="perm2", preset="ddpg", observe_velocity=True, observe_offset=True)
+    space = env.observation_space
+    extractor = VoxelExtractor(space)
+    assert extractor.with_velocity and extractor.with_offset
+    batch = {key: torch.as_tensor(np.stack([space[key].sample() for _ in range(4)])) for key in space.spaces}
+    features = extractor(batch)
+    features.square().sum().backward()
+    first = extractor.goal_net[0].weight
+    assert first.shape[1] == 13 and first.grad[:, 7:].abs().sum() > 0  # the 6 extra inputs get gradients
+
+
 def _run(tmp_path: Path, algorithm: str, *extra: str, video: bool = False) -> subprocess.CompletedProcess:
     cmd = [sys.executable, str(SCRIPT), "--algo", algorithm, "--stages", "perm1,perm2", "--steps-per-stage", "300",
            "--eval-freq", "150", "--eval-episodes", "2", "--no-progress",

@@ -91,6 +91,25 @@ def test_command_speed_scales_the_continuous_action_and_is_checked():
         UavNavEnv(permutation="perm1", preset="ddpg", command_speed=0)
 
 
+def test_offset_observation_locates_the_uav_inside_its_voxel():
+    assert "offset" not in UavNavEnv(permutation="perm1").observation_space.spaces
+    env = UavNavEnv(permutation="perm2", preset="ddpg", observe_offset=True)
+    obs, _ = env.reset(seed=1)
+    assert np.allclose(obs["offset"], 0)  # episodes start at a voxel centre
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        obs, _, terminated, truncated, _ = env.step(rng.uniform(-0.4, 0.4, 3))
+        assert obs in env.observation_space
+        voxel = env.scene.grid.voxel
+        centre = env.position - obs["offset"] * voxel  # the map's centre voxel, from the offset alone
+        assert np.allclose((centre - env.scene.grid.lo) / voxel % 1.0, 0.5, atol=1e-4)
+        assert np.all(np.abs(obs["offset"]) <= 0.5)
+        if terminated or truncated:
+            break
+    with pytest.raises(ConfigError, match="observe_offset=1 is invalid: must be True or False"):
+        UavNavEnv(permutation="perm1", observe_offset=1)
+
+
 def test_velocity_observation_is_optional():
     assert "velocity" not in UavNavEnv(permutation="perm1").observation_space.spaces
     env = UavNavEnv(permutation="perm1", action_mode="continuous", observe_velocity=True)

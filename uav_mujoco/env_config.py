@@ -53,6 +53,10 @@ class EnvConfig:
     scale; 2.5 m/s moves the UAV at most one voxel (0.5 m) per axis in a 0.2 s step, as Eq. 1 does."""
     observe_velocity: bool = False
     """Add ``obs["velocity"]``, the UAV's velocity in m/s (off: the paper's observation)."""
+    observe_offset: bool = False
+    """Add ``obs["offset"]``, the UAV's position inside the map's centre voxel, (p - voxel centre) / voxel
+    size in [-0.5, 0.5]^3. The map is aligned to the world lattice, so between voxel centres (the continuous
+    mode) it alone cannot tell a UAV grazing a wall from one a quarter voxel away (off: the paper's)."""
     max_episode_steps: int = 100
     """Time limit applied by TimeLimit on registered ids (truncation)."""
     render_width: int = 640
@@ -82,8 +86,9 @@ class EnvConfig:
             if self.command_speed > self.scene.uav.max_speed:
                 fail(owner, "command_speed", self.command_speed,
                      f"must be <= the UAV's max_speed={self.scene.uav.max_speed:g} m/s (its actuators' range)")
-        if not isinstance(self.observe_velocity, bool):
-            fail(owner, "observe_velocity", self.observe_velocity, "must be True or False")
+        for name in ("observe_velocity", "observe_offset"):
+            if not isinstance(getattr(self, name), bool):
+                fail(owner, name, getattr(self, name), "must be True or False")
         substeps = self.period / self.scene.timestep
         if abs(substeps - round(substeps)) > 1e-6 or round(substeps) < 1:
             fail(owner, "control_period", self.control_period,

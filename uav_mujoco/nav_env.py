@@ -60,6 +60,8 @@ class UavNavEnv(gym.Env):
         if config.observe_velocity:
             speed = 2.0 * config.scene.uav.max_speed
             spaces["velocity"] = gym.spaces.Box(-speed, speed, shape=(3,), dtype=np.float32)
+        if config.observe_offset:
+            spaces["offset"] = gym.spaces.Box(-0.5, 0.5, shape=(3,), dtype=np.float32)
         self.observation_space = gym.spaces.Dict(spaces)
         self.scene: Scene | None = None
         self.data: mujoco.MjData | None = None
@@ -189,6 +191,10 @@ class UavNavEnv(gym.Env):
         }
         if self.config.observe_velocity:
             obs["velocity"] = self.velocity.astype(np.float32)
+        if self.config.observe_offset:
+            grid = self.scene.grid
+            centre = grid.centre_of(self.sensor.window_origin_index(self.position) + self.config.map.size // 2)
+            obs["offset"] = np.clip((self.position - centre) / grid.voxel, -0.5, 0.5).astype(np.float32)
         return obs
 
     def _info(self, terms: dict[str, float], success: bool, collision: str) -> tuple[float, dict[str, Any]]:

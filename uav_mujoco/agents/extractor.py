@@ -15,8 +15,9 @@ go to the heads as raw bits (``neighbours=True``): a move into an occupied voxel
 from its consequence. Behaviour cloning of the A* follower on permutation 2 reached 0.79 success without
 them and 0.87 with them (one seed each).
 
-Where the observation holds the UAV's velocity (``EnvConfig.observe_velocity``), it joins the goal
-MLP's input, scaled by the UAV's top speed (half the space's bound).
+Where the observation holds the UAV's velocity (``EnvConfig.observe_velocity``) or its offset inside
+the centre voxel (``EnvConfig.observe_offset``), they join the goal MLP's input: the velocity scaled by
+the UAV's top speed (half the space's bound), the offset as it is (in voxels).
 """
 from __future__ import annotations
 
@@ -55,7 +56,9 @@ class VoxelExtractor(BaseFeaturesExtractor):
         if self.with_velocity:
             speed = torch.as_tensor(observation_space["velocity"].high, dtype=torch.float32) / 2.0
             self.register_buffer("velocity_scale", speed.clamp_min(1e-6))
-        self.goal_net = nn.Sequential(nn.Linear(10 if self.with_velocity else 7, goal_features), nn.ReLU(),
+        self.with_offset = "offset" in observation_space.spaces
+        inputs = 7 + 3 * self.with_velocity + 3 * self.with_offset
+        self.goal_net = nn.Sequential(nn.Linear(inputs, goal_features), nn.ReLU(),
                                       nn.Linear(goal_features, goal_features), nn.ReLU())
         self.goal_scale = goal_scale
 
@@ -66,6 +69,8 @@ class VoxelExtractor(BaseFeaturesExtractor):
         inputs = [goal / self.goal_scale, goal / norm.clamp_min(1e-6), norm / self.goal_scale]
         if self.with_velocity:
             inputs.append(observations["velocity"].float() / self.velocity_scale)
+        if self.with_offset:
+            inputs.append(observations["offset"].float())
         goal_in = torch.cat(inputs, dim=1)
         parts = [self.map_net(voxels), self.goal_net(goal_in)]
         if self.neighbours:
