@@ -205,3 +205,77 @@ def test_rendering_leaves_the_observations_unchanged():
             a, *_ = plain.step(action)
             b, *_ = watched.step(action)
             np.testing.assert_array_equal(a["map"], b["map"])
+
+
+def test_smooth_playback_renders_the_physics_states_inside_each_step():
+    from uav_mujoco.recording import frame_every, video_fps
+    env = gym.make(uav_mujoco.ENV_IDS["perm1"])
+    follower = AStarFollower(env)
+    config = env.unwrapped.config
+    assert frame_every(config, 25.0) == 2 and video_fps(config, 25.0) == pytest.approx(25.0)
+    with RolloutRenderer(env, 160, 120, "chase", Overlays(False, False, False)) as r:
+        frames, info = play_episode(env, follower, r, seed=1, on_start=follower.reset, fps=25.0)
+        per_step, _ = play_episode(env, follower, r, seed=1, on_start=follower.reset)
+    assert info["is_success"]
+    simulated = info["steps"] * config.period
+    assert len(frames) == 1 + round(simulated * 25.0)  # 25 frames per simulated second, plus the reset's
+    assert len(per_step) == 1 + info["steps"]
+    assert np.array_equal(frames[-1], per_step[-1])  # both end on the final state
+    assert env.unwrapped.on_substep is None  # the hook is removed after the episode
+    moved = [np.abs(a.astype(int) - b.astype(int)).sum() > 0 for a, b in zip(frames[:-1], frames[1:])]
+    assert sum(moved) > 0.8 * len(moved)  # frames between steps show motion, not repeats
+    with pytest.raises(ValueError, match="fps=0 is invalid"):
+        frame_every(config, 0)
+
+
+def test_captions_carry_the_episode_and_change_with_the_outcome():
+    from uav_mujoco.video_layout import OUTCOME_COLOURS, band_height, caption
+    frame = np.full((120, 160, 3), 90, dtype=np.uint8)
+    band = band_height(160)
+    a, b = caption(frame, "ppo | perm2 | step 3", "success"), caption(frame, "ppo | perm2 | step 3", "static")
+    assert a.shape == (120 + band, 160, 3) and band % 8 == 0
+    assert np.array_equal(a[band:], frame)  # the band sits above the picture, hiding none of it
+    assert not np.array_equal(a[:band], b[:band])  # the outcome is written into the band
+    plain = caption(frame, "ppo | perm2 | step 3")
+    assert np.array_equal(plain[:band, :80], a[:band, :80])  # same text on the left
+    green = np.all(np.abs(a[:band].astype(int) - OUTCOME_COLOURS["success"]) < 40, axis=2).sum()
+    assert green > 10 and np.all(np.abs(b[:band].astype(int) - OUTCOME_COLOURS["success"]) < 40, axis=2).sum() == 0
+    with pytest.raises(ValueError, match="outcome='crash' is invalid"):
+        caption(frame, "x", "crash")
+    env = gym.make(uav_mujoco.ENV_IDS["perm1"])
+    follower = AStarFollower(env)
+    with RolloutRenderer(env, 160, 120, "chase") as r:
+        frames, info = play_episode(env, follower, r, seed=1, on_start=follower.reset, label="astar", hold=0.4)
+    held = round(0.4 / env.unwrapped.config.period)
+    assert len(frames) == 1 + info["steps"] + held and frames[0].shape == (120 + band, 160, 3)
+    assert all(np.array_equal(f, frames[-1]) for f in frames[-held - 1:])
+    last_band = frames[-1][:band].astype(int)
+    assert np.all(np.abs(last_band - OUTCOME_COLOURS["success"]) < 40, axis=2).sum() > 10
+    assert np.all(np.abs(frames[0][:band].astype(int) - OUTCOME_COLOURS["success"]) < 40, axis=2).sum() == 0
+
+
+def test_montage_tiles_episodes_into_a_grid():
+    from uav_mujoco.video_layout import tile
+    videos = [[np.full((20, 30, 3), 10 * (i + 1), np.uint8)] * n for i, n in enumerate((3, 5, 2))]
+    grid = tile(videos)
+    assert len(grid) == 5 and grid[0].shape == (40, 60, 3)  # 3 episodes: 2 x 2 tiles
+    assert (grid[4][:20, :30] == 10).all() and (grid[4][:20, 30:] == 20).all() and (grid[4][20:, :30] == 30).all()
+    assert (grid[0][20:, 30:] == 0).all()  # the empty cell
+    side = tile(videos[:2], columns=2)
+    assert side[0].shape == (20, 60, 3)
+    with pytest.raises(ValueError, match="shape"):
+        tile([videos[0], [np.zeros((10, 10, 3), np.uint8)]])
+
+
+def test_record_cli_grid_and_compare(tmp_path):
+    base = [sys.executable, str(ROOT / "training" / "record.py"), "--permutation", "perm1", "--episodes", "2",
+            "--width", "160", "--height", "120", "--out-dir", str(tmp_path)]
+    for extra in (["--policy", "greedy", "--grid"], ["--policy", "greedy", "--compare", "astar", "--fps", "0"]):
+        result = subprocess.run(base + extra, capture_output=True, text=True, timeout=300)
+        assert result.returncode == 0, result.stderr[-2000:]
+    grid = imageio.get_reader(tmp_path / "greedy_perm1_grid.mp4").get_data(0)
+    assert grid.shape[1] == 2 * 160
+    side = imageio.get_reader(tmp_path / "greedy_vs_astar_perm1_ep1.mp4")
+    assert side.get_data(0).shape[1] == 2 * 160
+    bad = subprocess.run(base + ["--compare", "nope"], capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and "--compare='nope' is invalid" in bad.stderr

@@ -1,12 +1,16 @@
-"""Record evaluation videos of a trained SB3 model, or of the A*-following or random policy.
+"""Record evaluation videos of a trained SB3 model or a baseline policy, smooth and captioned.
 
     python training/record.py --policy astar --permutation perm4 --episodes 3
-    python training/record.py --model results/policies/dqn --permutation perm2
-    python training/record.py --model runs/X/ppo/stage1_perm1/best_model.zip --permutation perm1
-    python training/record.py --policy random --camera overview --gif
+    python training/record.py --model results/policies/dqn --permutation perm6 --gif
+    python training/record.py --model results/policies/ppo --permutation perm6 --episodes 4 --grid
+    python training/record.py --model results/policies/dqn --compare astar --permutation perm4
+    python training/record.py --policy random --camera overview --fps 0        # one frame per step
 
-Writes OUT/<name>_ep<i>.mp4 (and .gif with --gif) and OUT/<name>_sheet.png, a contact sheet, where OUT is
---out-dir (default outputs/videos/, git-ignored).
+Writes into OUT (--out-dir, default outputs/videos/, git-ignored): OUT/<name>_ep<i>.mp4 per episode
+(and OUT/<name>_ep<i>.gif with --gif) and OUT/<name>_sheet.png, a contact sheet; with --grid, the
+episodes as one grid video OUT/<name>_grid.mp4 instead; with --compare, the two policies side by side on
+the same seeds, OUT/<name>_vs_<other>_ep<i>.mp4. Frames come from the physics states inside each step
+at --fps frames per simulated second (default 25), so the video plays in real time.
 """
 from __future__ import annotations
 
@@ -14,7 +18,7 @@ import argparse
 import sys
 from pathlib import Path
 
-import numpy as np
+BASELINE_CHOICES = ("astar", "local-astar", "greedy", "random")
 
 
 def parser() -> argparse.ArgumentParser:
@@ -25,21 +29,44 @@ def parser() -> argparse.ArgumentParser:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--model", type=Path, help="an SB3 .zip saved by run_curriculum.py, or a policy folder")
     p.add_argument("--algo", choices=("ppo", "dqn", "ddpg"), help="the model's algorithm (default: inferred)")
-    p.add_argument("--policy", choices=("astar", "local-astar", "greedy", "random"), default="astar",
+    p.add_argument("--policy", choices=BASELINE_CHOICES, default="astar",
                    help="baseline used when no --model is given")
+    p.add_argument("--compare", metavar="POLICY",
+                   help="a second policy (a baseline name or a model path) side by side on the same seeds")
     p.add_argument("--permutation", choices=sorted(PERMUTATIONS), default="perm4")
     p.add_argument("--episodes", type=int, default=2)
-    p.add_argument("--seed", type=int, default=1_000_000)
+    p.add_argument("--seed", type=int, default=1_000_000, help="episode seeds are seed + i")
     p.add_argument("--camera", choices=sorted(CAMERAS), default="chase")
     p.add_argument("--width", type=int, default=640)
     p.add_argument("--height", type=int, default=480)
+    p.add_argument("--fps", type=float, default=25.0,
+                   help="frames per simulated second (real time); 0: one frame per env step")
+    p.add_argument("--no-caption", action="store_true", help="no text band (policy, step, distance, outcome)")
+    p.add_argument("--grid", action="store_true", help="write the episodes as one grid video")
     p.add_argument("--astar-overlay", action="store_true", help="draw the A* path")
     p.add_argument("--no-voxels", action="store_true", help="do not draw the local voxel map")
     p.add_argument("--wire-voxels", action="store_true", help="draw static voxels as outlines (faster)")
-    p.add_argument("--gif", action="store_true", help="also write a gif")
+    p.add_argument("--gif", action="store_true", help="also write a gif of each video")
     p.add_argument("--out-dir", type=Path, default=VIDEOS, help=f"output folder (default {VIDEOS}/)")
     p.add_argument("--name", default=None, help="file name stem (default: from the policy and permutation)")
     return p
+
+
+def _policy(p: argparse.ArgumentParser, source: str | Path, algorithm: str | None, permutation: str, seed: int):
+    """(env, policy, on_start, name) of a model path or a baseline name."""
+    from uav_mujoco.agents.evaluation import model_policy
+    from uav_mujoco.agents.loading import load_model
+    from uav_mujoco.baselines import make_baseline
+    from uav_mujoco.nav_env import make_env
+    if str(source) in BASELINE_CHOICES:
+        env = make_env(permutation)
+        policy = make_baseline(str(source), env, seed=seed)
+        return env, policy, policy.reset, str(source)
+    try:
+        loaded = load_model(source, algorithm)
+    except ValueError as error:
+        p.error(str(error))
+    return loaded.make_env(permutation), model_policy(loaded.model, loaded.vec_normalize), None, loaded.algorithm
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -47,56 +74,59 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if args.model is not None and not args.model.exists():
         p.error(f"--model {args.model} does not exist")
+    if args.compare is not None and args.compare not in BASELINE_CHOICES and not Path(args.compare).exists():
+        p.error(f"--compare={args.compare!r} is invalid: give a baseline ({', '.join(BASELINE_CHOICES)}) "
+                f"or an existing model path")
     if args.episodes < 1:
         p.error(f"--episodes={args.episodes} is invalid: must be >= 1")
     if not (16 <= args.width <= 4096 and 16 <= args.height <= 4096):
         p.error(f"--width/--height={args.width}x{args.height} is invalid: each must be in [16, 4096]")
+    if not args.fps >= 0 or args.fps > 1000:
+        p.error(f"--fps={args.fps} is invalid: must be in [0, 1000] (0: one frame per env step)")
 
-    from tqdm import tqdm
-
-    from uav_mujoco.agents.evaluation import outcome
-    from uav_mujoco.baselines import make_baseline
     from uav_mujoco.gl import RenderingUnavailable
-    from uav_mujoco.nav_env import make_env
-    from uav_mujoco.recording import Overlays, RolloutRenderer, contact_sheet, play_episode, write_video
+    from uav_mujoco.policies import outcome
+    from uav_mujoco.recording import Overlays, RolloutRenderer, contact_sheet, play_episode, video_fps, write_video
+    from uav_mujoco.video_layout import tile
 
-    on_start = None
-    if args.model is not None:
-        from uav_mujoco.agents.evaluation import model_policy
-        from uav_mujoco.agents.loading import load_model
-        try:
-            loaded = load_model(args.model, args.algo)
-        except ValueError as error:
-            p.error(str(error))
-        env = loaded.make_env(args.permutation)
-        policy = model_policy(loaded.model, loaded.vec_normalize)
-        name = args.name or f"{loaded.algorithm}_{args.permutation}"
-    else:
-        env = make_env(args.permutation)
-        policy = make_baseline(args.policy, env, seed=args.seed)
-        on_start = policy.reset
-        name = args.name or f"{args.policy}_{args.permutation}"
-    config = env.unwrapped.config
-
+    fps = args.fps or None
     overlays = Overlays(voxels=not args.no_voxels, astar=args.astar_overlay,
                         voxel_style="wire" if args.wire_voxels else "translucent")
-    fps = 1.0 / config.period
-    all_frames: list[np.ndarray] = []
+    sources = [(args.model, args.algo) if args.model is not None else (args.policy, None)]
+    if args.compare is not None:
+        sources.append((args.compare, None))
+    flights = [_policy(p, source, algo, args.permutation, args.seed) for source, algo in sources]
+    names = [name for *_, name in flights]
+    name = args.name or "_vs_".join(f"{n}" for n in names) + f"_{args.permutation}"
+    videos: list[list[list]] = [[] for _ in flights]  # per policy, per episode: frames
     try:
-        with RolloutRenderer(env, args.width, args.height, args.camera, overlays) as renderer:
-            for i in tqdm(range(args.episodes), desc=f"recording {name}", unit="episode"):
-                frames, info = play_episode(env, policy, renderer, args.seed + i, on_start)
-                all_frames += frames
-                path = write_video(frames, args.out_dir / f"{name}_ep{i}.mp4", fps)
-                print(f"{path}  ({len(frames)} frames, {outcome(info)})")
-                if args.gif:
-                    print(write_video(frames, args.out_dir / f"{name}_ep{i}.gif", fps))
+        for j, (env, policy, on_start, policy_name) in enumerate(flights):
+            with RolloutRenderer(env, args.width, args.height, args.camera, overlays) as renderer:
+                for i in range(args.episodes):
+                    label = None if args.no_caption else f"{policy_name} | {args.permutation} | episode {i}"
+                    frames, info = play_episode(env, policy, renderer, args.seed + i, on_start, fps=fps,
+                                                label=label, hold=0.5)
+                    videos[j].append(frames)
+                    print(f"{policy_name} episode {i} (seed {args.seed + i}): {outcome(info)}, "
+                          f"{info['steps']} steps, {len(frames)} frames", flush=True)
     except RenderingUnavailable as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
     finally:
-        env.close()
-    print(contact_sheet(all_frames, args.out_dir / f"{name}_sheet.png"))
+        for env, *_ in flights:
+            env.close()
+    rate = video_fps(flights[0][0].unwrapped.config, fps)
+    if len(videos) == 2:  # side by side, episode by episode
+        outputs = [(f"{name}_ep{i}", tile([videos[0][i], videos[1][i]], columns=2)) for i in range(args.episodes)]
+    elif args.grid:
+        outputs = [(f"{name}_grid", tile(videos[0]))]
+    else:
+        outputs = [(f"{name}_ep{i}", frames) for i, frames in enumerate(videos[0])]
+    for stem, frames in outputs:
+        print(write_video(frames, args.out_dir / f"{stem}.mp4", rate), flush=True)
+        if args.gif:
+            print(write_video(frames, args.out_dir / f"{stem}.gif", rate), flush=True)
+    print(contact_sheet([f for stem, frames in outputs for f in frames], args.out_dir / f"{name}_sheet.png"))
     return 0
 
 

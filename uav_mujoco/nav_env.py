@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Any
+from typing import Any, Callable
 
 import gymnasium as gym
 import mujoco
@@ -72,6 +72,8 @@ class UavNavEnv(gym.Env):
         self._render_model: mujoco.MjModel | None = None
         self._planner: GridPlanner | None = None
         self._ended = False
+        self.on_substep: Callable[[], None] | None = None
+        """Called after every physics substep inside ``step`` (a renderer grabbing smooth frames); not copied."""
 
     # -- episode -------------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -118,6 +120,16 @@ class UavNavEnv(gym.Env):
         return self.config.scene.kind == "empty" and self.config.scene.n_movers == 0
 
     @property
+    def steps_taken(self) -> int:
+        """Steps since the last reset."""
+        return self._steps
+
+    @property
+    def distance_to_goal(self) -> float:
+        """Distance from the UAV to the goal in m, now (also between steps, during ``on_substep``)."""
+        return float(np.linalg.norm(self.episode.goal - self.position))
+
+    @property
     def position(self) -> np.ndarray:
         """The UAV's centre in world coordinates (m), read from its slide joints."""
         return self.data.qpos[self.scene.uav_qpos].copy()
@@ -153,6 +165,8 @@ class UavNavEnv(gym.Env):
                 data.mocap_pos[scene.mover_mocap] = scene.movers.advance(chunk)
             data.ctrl[:3] = mode.control(k, data.qpos[qpos])
             mujoco.mj_step(model, data)
+            if self.on_substep is not None:
+                self.on_substep()
             if data.ncon:
                 collision = self._collision_kind()
                 if collision != "none":
@@ -238,6 +252,7 @@ class UavNavEnv(gym.Env):
         state = self.__dict__.copy()
         state["_renderer"] = None
         state["_render_model"] = None
+        state["on_substep"] = None
         return state
 
 

@@ -25,6 +25,13 @@ def fly_episode(env, policy, seed: int | None = None, on_start=None, after_step=
     return info, total
 
 
+def outcome(info: dict) -> str:
+    """How an episode ended, from its last info: 'success', 'static' or 'dynamic' (collision), 'timeout'."""
+    if info["is_success"]:
+        return "success"
+    return info["collision"] if info["collision"] != "none" else "timeout"
+
+
 class AStarFollower:
     """Flies the episode's A* voxel path.
 

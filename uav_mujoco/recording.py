@@ -24,7 +24,8 @@ import numpy as np
 
 from .atomic import atomic_path, write_bytes_atomic
 from .gl import RenderingUnavailable, fast_render_flags, make_renderer
-from .policies import fly_episode
+from .policies import fly_episode, outcome
+from .video_layout import caption
 
 CAMERAS = {"chase": "uav_chase", "overview": "overview", "fpv": "uav_fpv"}
 _STATIC_RGBA = np.array([0.35, 0.55, 0.95, 0.18], dtype=np.float32)
@@ -73,6 +74,7 @@ class RolloutRenderer:
         self._trail: list[np.ndarray] = []
         self._eye: np.ndarray | None = None
         self.added_geoms = 0
+        self._boxes: tuple | None = None
         self.hidden_boxes = 0
         """Voxel boxes of the last frame left out because they lay between the chase camera and the UAV."""
 
@@ -189,7 +191,10 @@ class RolloutRenderer:
 
     def _draw_voxels(self, scene: mujoco.MjvScene) -> None:
         wire = self.overlays.voxel_style == "wire"
-        boxes = self.voxel_boxes()
+        key = (id(self.env.episode), self.env.steps_taken)
+        if self._boxes is None or self._boxes[0] != key:  # the map changes once per step, as observed
+            self._boxes = (key, self.voxel_boxes())
+        boxes = self._boxes[1]
         self.hidden_boxes = 0
         if self._eye is not None:  # no overlay box between the camera and the UAV
             target = self.env.data.qpos[self.env.scene.uav_qpos]
@@ -254,17 +259,75 @@ def _segment_hits_box(a: np.ndarray, b: np.ndarray, centre: np.ndarray, half: np
     return True
 
 
+def frame_every(config, fps: float | None) -> int | None:
+    """Physics substeps between two frames for ``fps`` frames per simulated second (None: one frame per
+    env step)."""
+    if fps is None:
+        return None
+    if not fps > 0:
+        raise ValueError(f"fps={fps!r} is invalid: must be > 0 (or None for one frame per step)")
+    return max(1, int(round(1.0 / (fps * config.scene.timestep))))
+
+
+def video_fps(config, fps: float | None) -> float:
+    """Frames per second that make a video of ``play_episode(fps=fps)`` play in real time."""
+    every = frame_every(config, fps)
+    return 1.0 / config.period if every is None else 1.0 / (every * config.scene.timestep)
+
+
+def caption_text(label: str, env) -> str:
+    core = env.unwrapped
+    return f"{label} | step {core.steps_taken} | {core.distance_to_goal:.1f} m to goal"
+
+
 def play_episode(env, policy: Callable, renderer: RolloutRenderer, seed: int,
-                 on_start: Callable[[], None] | None = None) -> tuple[list[np.ndarray], dict]:
-    """Frames of one episode (the first after reset) and its final info."""
+                 on_start: Callable[[], None] | None = None, fps: float | None = None,
+                 label: str | None = None, hold: float = 0.0) -> tuple[list[np.ndarray], dict]:
+    """Frames of one episode (the first after reset) and its final info.
+
+    ``fps`` None: one frame after the reset and after each step. Otherwise frames of the physics states
+    inside each step, every ``frame_every`` substeps, so that the video (written at ``video_fps``) plays
+    in real time; the overlays' voxel map changes once per step, as the agent's observation does.
+    ``label``: each frame gets a caption band (label, step, distance to goal), the last one the episode's
+    outcome, held for ``hold`` seconds."""
+    core = env.unwrapped
+    every = frame_every(core.config, fps)
     frames: list[np.ndarray] = []
+    texts: list[str] = []
+    substeps = 0
+
+    def grab() -> None:
+        frames.append(renderer.frame())
+        if label is not None:
+            texts.append(caption_text(label, env))
 
     def start() -> None:
         if on_start is not None:
             on_start()
         renderer.reset_trail()
 
-    info, _ = fly_episode(env, policy, seed, start, lambda: frames.append(renderer.frame()))
+    def after_step() -> None:
+        if every is None or not frames:  # every step, or the reset's frame in smooth mode
+            grab()
+
+    def on_substep() -> None:
+        nonlocal substeps
+        substeps += 1
+        if substeps % every == 0:
+            grab()
+
+    core.on_substep = on_substep if every is not None else None
+    try:
+        info, _ = fly_episode(env, policy, seed, start, after_step)
+    finally:
+        core.on_substep = None
+    if every is not None and substeps % every:
+        grab()  # the final state (a collision ends a step early)
+    if label is not None:
+        texts[-1] = caption_text(label, env)  # the final state, after the step's count has moved on
+        end = outcome(info)
+        frames = [caption(f, t) for f, t in zip(frames[:-1], texts[:-1])] + [caption(frames[-1], texts[-1], end)]
+    frames += [frames[-1]] * int(round(hold * video_fps(core.config, fps)))
     return frames, info
 
 

@@ -11,7 +11,7 @@ from typing import Callable
 import gymnasium as gym
 import numpy as np
 
-from ..policies import fly_episode
+from ..policies import fly_episode, outcome
 
 EVAL_SEED_BASE = 1_000_000
 """Evaluation episodes use seeds EVAL_SEED_BASE + i, never used for training (training seeds are small)."""
@@ -36,13 +36,6 @@ class EvalResult:
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
-
-
-def outcome(info: dict) -> str:
-    """How an episode ended, from its last info: 'success', 'static' or 'dynamic' (collision), 'timeout'."""
-    if info["is_success"]:
-        return "success"
-    return info["collision"] if info["collision"] != "none" else "timeout"
 
 
 def evaluate(policy: Callable[[dict], np.ndarray], env: gym.Env, episodes: int,
