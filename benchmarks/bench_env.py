@@ -6,6 +6,7 @@ Step is timed without resets; the share of a step spent in physics (substeps), t
 rest is measured on the same states. The naive reference, mj_multiRay from the UAV to all 3,375 voxel
 centres, is timed in the same run.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -56,21 +57,26 @@ def main() -> None:
             substeps = env.config.substeps
             rows["perm6: physics, all substeps"] = median_ms(lambda: mujoco.mj_step(model, scratch, substeps), 3000)
             centres = env.scene.grid.centre_of(
-                sensor.window_origin_index(data.xpos[env.scene.uav_body]) + np.argwhere(np.ones((15, 15, 15))))
+                sensor.window_origin_index(data.xpos[env.scene.uav_body]) + np.argwhere(np.ones((15, 15, 15)))
+            )
             origin = data.xpos[env.scene.uav_body].copy()
             vec = (centres - origin).ravel()
             geomid = np.zeros(len(centres), dtype=np.int32)
             dist = np.zeros(len(centres))
             rows["reference: mj_multiRay to 3,375 voxel centres"] = median_ms(
-                lambda: mujoco.mj_multiRay(model, data, origin, vec, None, 1, env.scene.uav_body, geomid, dist,
-                                           None, len(centres), -1.0), 300)
+                lambda: mujoco.mj_multiRay(
+                    model, data, origin, vec, None, 1, env.scene.uav_body, geomid, dist, None, len(centres), -1.0
+                ),
+                300,
+            )
     step = rows["perm6: step"]
     rows["perm6: steps/s"] = 1000.0 / step
     rows["perm6: share physics %"] = 100 * rows["perm6: physics, all substeps"] / step
     rows["perm6: share map %"] = 100 * rows["perm6: map build alone"] / step
     rows["perm6: share rest %"] = 100 - rows["perm6: share physics %"] - rows["perm6: share map %"]
-    rows["map build / multiRay reference"] = rows["perm6: map build alone"] / rows[
-        "reference: mj_multiRay to 3,375 voxel centres"]
+    rows["map build / multiRay reference"] = (
+        rows["perm6: map build alone"] / rows["reference: mj_multiRay to 3,375 voxel centres"]
+    )
     report("env", rows, unit="(ms unless named)")
 
 

@@ -4,6 +4,7 @@
 
 The chosen design is the first row; the others are the alternatives measured to choose it.
 """
+
 from __future__ import annotations
 
 import torch
@@ -16,8 +17,14 @@ C, R = nn.Conv3d, nn.ReLU
 CANDIDATES = {
     "patch k3 s3 16 -> k3 s2 32 (default)": [C(1, 16, 3, 3, 0), R(), C(16, 32, 3, 2, 1), R()],
     "k3 s2 8 -> k3 s2 16": [C(1, 8, 3, 2, 1), R(), C(8, 16, 3, 2, 1), R()],
-    "k3 s1 16 -> k3 s2 32 -> k3 s2 32 (naive)": [C(1, 16, 3, 1, 1), R(), C(16, 32, 3, 2, 1), R(),
-                                                 C(32, 32, 3, 2, 1), R()],
+    "k3 s1 16 -> k3 s2 32 -> k3 s2 32 (naive)": [
+        C(1, 16, 3, 1, 1),
+        R(),
+        C(16, 32, 3, 2, 1),
+        R(),
+        C(32, 32, 3, 2, 1),
+        R(),
+    ],
 }
 
 
@@ -33,6 +40,7 @@ def main() -> None:
         def step() -> None:
             net.zero_grad()
             net(batch).sum().backward()
+
         rows[name] = median_ms(step, 5, warmup=1)
     report("extractor forward+backward, batch 1024", rows)
 

@@ -3,6 +3,7 @@ cost of a smooth captioned video (25 frames per simulated second) per second of 
 
     python benchmarks/bench_render.py [--frames 60] [--episodes 3]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -14,7 +15,8 @@ from common import median_ms, report
 import uav_mujoco
 from uav_mujoco.baselines import make_baseline
 from uav_mujoco.nav_env import make_env
-from uav_mujoco.recording import Overlays, RolloutRenderer, play_episode, video_fps
+from uav_mujoco.recording import Overlays, RolloutRenderer
+from uav_mujoco.videos import play_episode, video_fps
 
 
 def main() -> None:
@@ -28,17 +30,22 @@ def main() -> None:
         env.step(13)
     rows = {}
     for camera in ("chase", "overview", "fpv"):
-        for label, overlays in (("overlays", Overlays(astar=True)),
-                                ("overlays, wire voxels", Overlays(astar=True, voxel_style="wire")),
-                                ("plain", Overlays(False, False, False))):
+        for label, overlays in (
+            ("overlays", Overlays(astar=True)),
+            ("overlays, wire voxels", Overlays(astar=True, voxel_style="wire")),
+            ("plain", Overlays(False, False, False)),
+        ):
             with RolloutRenderer(env, 640, 480, camera, overlays) as r:
                 ms = median_ms(r.frame, args.frames)
                 rows[f"{camera}, {label}: fps"] = 1000.0 / ms
                 if label.startswith("overlays"):
                     rows[f"{camera}, overlay geoms"] = r.added_geoms
     report("render 640x480", rows, unit="")
-    report("smooth video 640x480 (A* follower, perm 6, chase camera, all overlays, captions)",
-           smooth_video_cost(args.episodes), unit="")
+    report(
+        "smooth video 640x480 (A* follower, perm 6, chase camera, all overlays, captions)",
+        smooth_video_cost(args.episodes),
+        unit="",
+    )
 
 
 def smooth_video_cost(episodes: int) -> dict[str, float]:

@@ -6,6 +6,7 @@ uninterrupted versus interrupted half-way and resumed with an empty buffer (same
 Replay buffers are not written with checkpoints: DQN's 100k-transition buffer of uint8 maps is about
 0.7 GB per map channel (observations and next observations), too much to write at every evaluation.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -31,14 +32,22 @@ class Interrupt(Exception):
 
 def run(folder: Path, steps: int, eval_freq: int, interrupt_at: int | None) -> float:
     presets = resolve_presets(("dqn",), {}, {})
-    config = RunConfig(algorithms=("dqn",), stages=("perm1",), steps_per_stage=steps, eval_freq=eval_freq,
-                       eval_episodes=20, presets=presets, record_video=False)
+    config = RunConfig(
+        algorithms=("dqn",),
+        stages=("perm1",),
+        steps_per_stage=steps,
+        eval_freq=eval_freq,
+        eval_episodes=20,
+        presets=presets,
+        record_video=False,
+    )
     original = curriculum.StageCallback._on_step
 
     def on_step(self):
         if interrupt_at is not None and self.model.num_timesteps == interrupt_at + 1:
             raise Interrupt
         return original(self)
+
     start = time.time()
     curriculum.StageCallback._on_step = on_step
     try:
@@ -64,8 +73,11 @@ def main() -> int:
             folder = Path(tmp) / name / "dqn"
             seconds = run(folder, args.steps, args.eval_freq, cut)
             rows = load_rows(folder / "eval.csv")
-            out[name] = {"seconds": round(seconds, 1), "interrupted_at": cut,
-                         "success": {int(r["timesteps"]): float(r["success_rate"]) for r in rows}}
+            out[name] = {
+                "seconds": round(seconds, 1),
+                "interrupted_at": cut,
+                "success": {int(r["timesteps"]): float(r["success_rate"]) for r in rows},
+            }
             print(name, out[name], flush=True)
     if args.out:
         args.out.write_text(json.dumps(out, indent=2) + "\n")

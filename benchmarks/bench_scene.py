@@ -5,6 +5,7 @@
 Each figure is the median over fresh seeds; 'compile only' times spec.compile() of an already built
 spec, the reference MuJoCo cost inside a build.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -26,7 +27,8 @@ def main() -> None:
         config = SceneConfig(kind=kind, n_movers=movers)
         seeds = itertools.count()
         rows[f"build {kind}, {movers} movers"] = median_ms(
-            lambda: build_scene(config, np.random.default_rng(next(seeds))), args.repeats)
+            lambda: build_scene(config, np.random.default_rng(next(seeds))), args.repeats
+        )
     scene = build_scene(SceneConfig(kind="complex", n_movers=10), np.random.default_rng(0))
     rows["compile only, complex"] = median_ms(scene.spec.compile, args.repeats)
     movers = scene.movers

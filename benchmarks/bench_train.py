@@ -5,6 +5,7 @@
 Paper hyperparameters (Table II presets), permutation 1, this machine; torch threads = 2.
 The first rollout/learning_starts part is timed too, so the figures are end to end.
 """
+
 from __future__ import annotations
 
 import argparse

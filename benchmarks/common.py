@@ -1,4 +1,5 @@
 """Timing helpers for the benchmark scripts: medians over repeats, printed as a table and JSON."""
+
 from __future__ import annotations
 
 import json

@@ -1,4 +1,5 @@
 """An independent occupancy reference: dense point sampling with analytic point-in-geom tests."""
+
 from __future__ import annotations
 
 import mujoco
@@ -24,14 +25,17 @@ def points_inside(model: mujoco.MjModel, data: mujoco.MjData, geom_id: int, poin
         mesh = model.geom_dataid[geom_id]
         v0, nv = model.mesh_vertadr[mesh], model.mesh_vertnum[mesh]
         f0, nf = model.mesh_faceadr[mesh], model.mesh_facenum[mesh]
-        verts = model.mesh_vert[v0:v0 + nv]
-        faces = model.mesh_face[f0:f0 + nf]
+        verts = model.mesh_vert[v0 : v0 + nv]
+        faces = model.mesh_face[f0 : f0 + nf]
         a, b, c = verts[faces[:, 0]], verts[faces[:, 1]], verts[faces[:, 2]]
         normal = np.cross(b - a, c - a)
         outward = np.sign(np.einsum("ij,ij->i", normal, a - verts.mean(axis=0)))
         normal *= outward[:, None]
-        return np.all((local[:, None, :] - a[None]) @ np.zeros(3) + np.einsum(
-            "pfj,fj->pf", local[:, None, :] - a[None], normal) <= 1e-9, axis=1)
+        return np.all(
+            (local[:, None, :] - a[None]) @ np.zeros(3) + np.einsum("pfj,fj->pf", local[:, None, :] - a[None], normal)
+            <= 1e-9,
+            axis=1,
+        )
     raise NotImplementedError(int(kind))
 
 

@@ -23,12 +23,34 @@ ROOT = Path(__file__).resolve().parent.parent
 SCRIPT = ROOT / "training" / "run_curriculum.py"
 # tiny budgets: a few hundred steps per stage
 TINY = {
-    "ppo": ["--set", "ppo.n_envs=2", "--set", "ppo.hyperparameters.n_steps=64", "--set",
-            "ppo.hyperparameters.batch_size=64", "--set", "ppo.hyperparameters.n_epochs=2"],
-    "dqn": ["--set", "dqn.hyperparameters.learning_starts=50", "--set", "dqn.hyperparameters.batch_size=32",
-            "--set", "dqn.hyperparameters.buffer_size=2000"],
-    "ddpg": ["--set", "ddpg.hyperparameters.learning_starts=50", "--set", "ddpg.hyperparameters.batch_size=32",
-             "--set", "ddpg.hyperparameters.buffer_size=2000", "--set", "ddpg.hyperparameters.train_freq=50"],
+    "ppo": [
+        "--set",
+        "ppo.n_envs=2",
+        "--set",
+        "ppo.hyperparameters.n_steps=64",
+        "--set",
+        "ppo.hyperparameters.batch_size=64",
+        "--set",
+        "ppo.hyperparameters.n_epochs=2",
+    ],
+    "dqn": [
+        "--set",
+        "dqn.hyperparameters.learning_starts=50",
+        "--set",
+        "dqn.hyperparameters.batch_size=32",
+        "--set",
+        "dqn.hyperparameters.buffer_size=2000",
+    ],
+    "ddpg": [
+        "--set",
+        "ddpg.hyperparameters.learning_starts=50",
+        "--set",
+        "ddpg.hyperparameters.batch_size=32",
+        "--set",
+        "ddpg.hyperparameters.buffer_size=2000",
+        "--set",
+        "ddpg.hyperparameters.train_freq=50",
+    ],
 }
 
 
@@ -37,8 +59,10 @@ def test_extractor_shape_and_gradients_reach_every_layer(channels):
     env = UavNavEnv(permutation="perm3", map=MapConfig(channels=channels))
     space = env.observation_space
     extractor = VoxelExtractor(space)
-    batch = {"map": torch.as_tensor(np.stack([space["map"].sample() for _ in range(5)])),
-             "goal": torch.as_tensor(np.stack([space["goal"].sample() for _ in range(5)]))}
+    batch = {
+        "map": torch.as_tensor(np.stack([space["map"].sample() for _ in range(5)])),
+        "goal": torch.as_tensor(np.stack([space["goal"].sample() for _ in range(5)])),
+    }
     features = extractor(batch)
     assert features.shape == (5, extractor.features_dim)
     features.square().sum().backward()
@@ -59,9 +83,25 @@ def test_extractor_takes_velocity_and_offset_when_observed():
 
 
 def _run(tmp_path: Path, algorithm: str, *extra: str, video: bool = False) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, str(SCRIPT), "--algo", algorithm, "--stages", "perm1,perm2", "--steps-per-stage", "300",
-           "--eval-freq", "150", "--eval-episodes", "2", "--no-progress",
-           "--run-dir", str(tmp_path / "run"), *TINY[algorithm], *extra] + ([] if video else ["--no-video"])
+    cmd = [
+        sys.executable,
+        str(SCRIPT),
+        "--algo",
+        algorithm,
+        "--stages",
+        "perm1,perm2",
+        "--steps-per-stage",
+        "300",
+        "--eval-freq",
+        "150",
+        "--eval-episodes",
+        "2",
+        "--no-progress",
+        "--run-dir",
+        str(tmp_path / "run"),
+        *TINY[algorithm],
+        *extra,
+    ] + ([] if video else ["--no-video"])
     return subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp_path)
 
 
@@ -131,9 +171,25 @@ def test_without_freezing_stage_two_keeps_training_the_extractor(tmp_path):
 @pytest.mark.slow
 def test_resume_after_kill_does_not_redo_finished_stages(tmp_path):
     run_dir = tmp_path / "run"
-    cmd = [sys.executable, str(SCRIPT), "--algo", "ppo", "--stages", "perm1,perm2", "--steps-per-stage", "2000",
-           "--eval-freq", "500", "--eval-episodes", "2", "--no-progress", "--no-video",
-           "--run-dir", str(run_dir), *TINY["ppo"]]
+    cmd = [
+        sys.executable,
+        str(SCRIPT),
+        "--algo",
+        "ppo",
+        "--stages",
+        "perm1,perm2",
+        "--steps-per-stage",
+        "2000",
+        "--eval-freq",
+        "500",
+        "--eval-episodes",
+        "2",
+        "--no-progress",
+        "--no-video",
+        "--run-dir",
+        str(run_dir),
+        *TINY["ppo"],
+    ]
     proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     state_file = run_dir / "ppo" / "state.json"
     deadline = time.time() + 1800  # an event bound, generous for a loaded machine
@@ -151,8 +207,13 @@ def test_resume_after_kill_does_not_redo_finished_stages(tmp_path):
     stage1 = run_dir / "ppo" / "stage1_perm1" / "final_model.zip"
     stamp = stage1.stat().st_mtime_ns
     rows_before = [r for r in (run_dir / "ppo" / "eval.csv").read_text().splitlines()[1:] if r.split(",")[1] == "1"]
-    resumed = subprocess.run([sys.executable, str(SCRIPT), "--resume", str(run_dir), "--no-progress", "--no-video"],
-                             cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    resumed = subprocess.run(
+        [sys.executable, str(SCRIPT), "--resume", str(run_dir), "--no-progress", "--no-video"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert resumed.returncode == 0, resumed.stderr[-3000:]
     assert stage1.stat().st_mtime_ns == stamp  # stage 1 was not trained again
     rows_after = [r for r in (run_dir / "ppo" / "eval.csv").read_text().splitlines()[1:] if r.split(",")[1] == "1"]
@@ -162,19 +223,22 @@ def test_resume_after_kill_does_not_redo_finished_stages(tmp_path):
     assert model.num_timesteps >= 4000  # both stages' budgets, counted across the interruption
 
 
-@pytest.mark.parametrize("argv,message", [
-    (["--algo", "sac"], "--algo 'sac' is invalid: choose from ppo, dqn, ddpg or 'all'"),
-    (["--stages", "perm1,perm7"], "stage='perm7' is invalid: must be one of perm1"),
-    (["--set", "hyperparameters.lerning_rate=1"], "key 'lerning_rate' is invalid: valid keys are"),
-    (["--set", "dqn.action_mode=continuous", "--algo", "dqn"], "action_mode='continuous' does not fit dqn"),
-    (["--set", "ddpg.action_mode=discrete", "--algo", "ddpg"], "action_mode='discrete' does not fit ddpg"),
-    (["--set", "reward=sac"], "reward='sac' is invalid: must be one of dqn, ddpg, ppo"),
-    (["--set", "n_envs=0"], "n_envs=0 is invalid"),
-    (["--set", "learning_rate"], "use KEY=VALUE"),
-    (["--steps-per-stage", "0"], "steps_per_stage=0 is invalid"),
-    (["--start-stage", "9"], "start_stage=9 is invalid: must be in 1..6"),
-    (["--advance-threshold", "1.5"], "advance_threshold=1.5 is invalid"),
-])
+@pytest.mark.parametrize(
+    "argv,message",
+    [
+        (["--algo", "sac"], "--algo 'sac' is invalid: choose from ppo, dqn, ddpg or 'all'"),
+        (["--stages", "perm1,perm7"], "stage='perm7' is invalid: must be one of perm1"),
+        (["--set", "hyperparameters.lerning_rate=1"], "key 'lerning_rate' is invalid: valid keys are"),
+        (["--set", "dqn.action_mode=continuous", "--algo", "dqn"], "action_mode='continuous' does not fit dqn"),
+        (["--set", "ddpg.action_mode=discrete", "--algo", "ddpg"], "action_mode='discrete' does not fit ddpg"),
+        (["--set", "reward=sac"], "reward='sac' is invalid: must be one of dqn, ddpg, ppo"),
+        (["--set", "n_envs=0"], "n_envs=0 is invalid"),
+        (["--set", "learning_rate"], "use KEY=VALUE"),
+        (["--steps-per-stage", "0"], "steps_per_stage=0 is invalid"),
+        (["--start-stage", "9"], "start_stage=9 is invalid: must be in 1..6"),
+        (["--advance-threshold", "1.5"], "advance_threshold=1.5 is invalid"),
+    ],
+)
 def test_cli_errors_name_the_valid_values(argv, message, capsys):
     sys.path.insert(0, str(SCRIPT.parent))
     try:
@@ -189,18 +253,35 @@ def test_cli_errors_name_the_valid_values(argv, message, capsys):
 
 def test_presets_hold_table_two():
     ppo, dqn, ddpg = (load_preset(a) for a in ("ppo", "dqn", "ddpg"))
-    assert {k: ppo["hyperparameters"][k] for k in ("learning_rate", "batch_size", "n_steps", "gamma", "ent_coef",
-                                                   "n_epochs")} == dict(learning_rate=3e-5, batch_size=1024,
-                                                                        n_steps=2048, gamma=0.995, ent_coef=0.01,
-                                                                        n_epochs=10)
+    assert {
+        k: ppo["hyperparameters"][k]
+        for k in ("learning_rate", "batch_size", "n_steps", "gamma", "ent_coef", "n_epochs")
+    } == dict(learning_rate=3e-5, batch_size=1024, n_steps=2048, gamma=0.995, ent_coef=0.01, n_epochs=10)
     assert ppo["n_envs"] * ppo["hyperparameters"]["n_steps"] == 8192 and ppo["vec_normalize"]
     h = dqn["hyperparameters"]
-    assert (h["learning_rate"], h["batch_size"], h["buffer_size"], h["gamma"], h["target_update_interval"],
-            h["train_freq"], h["gradient_steps"], h["exploration_initial_eps"], h["exploration_final_eps"],
-            h["tau"]) == (1e-4, 256, 100_000, 0.995, 250, 4, 1, 1.0, 0.15, 0.005)
+    assert (
+        h["learning_rate"],
+        h["batch_size"],
+        h["buffer_size"],
+        h["gamma"],
+        h["target_update_interval"],
+        h["train_freq"],
+        h["gradient_steps"],
+        h["exploration_initial_eps"],
+        h["exploration_final_eps"],
+        h["tau"],
+    ) == (1e-4, 256, 100_000, 0.995, 250, 4, 1, 1.0, 0.15, 0.005)
     h = ddpg["hyperparameters"]
-    assert (h["learning_rate"], h["critic_learning_rate"], h["batch_size"], h["buffer_size"], h["tau"],
-            h["train_freq"], h["gradient_steps"], h["weight_decay"]) == (1e-4, 2e-5, 256, 25_000, 0.001, 200, 3, 1e-4)
+    assert (
+        h["learning_rate"],
+        h["critic_learning_rate"],
+        h["batch_size"],
+        h["buffer_size"],
+        h["tau"],
+        h["train_freq"],
+        h["gradient_steps"],
+        h["weight_decay"],
+    ) == (1e-4, 2e-5, 256, 25_000, 0.001, 200, 3, 1e-4)
     assert ddpg["ou_sigma"] == 0.2 and ddpg["action_mode"] == "continuous" and dqn["action_mode"] == "discrete"
     assert (ppo["reward"], dqn["reward"], ddpg["reward"]) == ("ppo", "dqn", "ddpg")
 
@@ -215,8 +296,9 @@ def test_preset_overrides():
 def test_tuned_presets_change_only_what_they_list():
     paper, tuned = load_preset("dqn", "paper"), load_preset("dqn", "tuned")
     assert paper["hyperparameters"]["tau"] == 0.005 and tuned["hyperparameters"]["tau"] == 1.0
-    assert {k: v for k, v in tuned["hyperparameters"].items() if k != "tau"} == \
-        {k: v for k, v in paper["hyperparameters"].items() if k != "tau"}
+    assert {k: v for k, v in tuned["hyperparameters"].items() if k != "tau"} == {
+        k: v for k, v in paper["hyperparameters"].items() if k != "tau"
+    }
     assert (paper["variant"], tuned["variant"]) == ("paper", "tuned")
     assert load_preset("ddpg", "tuned")["hyperparameters"]["train_freq"] == 20
     with pytest.raises(ConfigError, match="preset='fast' is invalid: must be one of paper, tuned"):

@@ -227,19 +227,22 @@ def test_step_before_reset_raises():
         UavNavEnv().step(0)
 
 
-@pytest.mark.parametrize("kwargs,match", [
-    (dict(action_mode="joystick"), r"EnvConfig\.action_mode='joystick' is invalid"),
-    (dict(target_distance=0), r"EnvConfig\.target_distance=0 is invalid"),
-    (dict(target_distance=40.0), r"EnvConfig\.target_distance=40.0 is invalid"),
-    (dict(goal_epsilon=-1), r"EnvConfig\.goal_epsilon=-1 is invalid"),
-    (dict(control_period=0.15), r"EnvConfig\.control_period=0.15 is invalid: must be a whole multiple"),
-    (dict(max_episode_steps=0), r"EnvConfig\.max_episode_steps=0 is invalid"),
-    (dict(reward="sac"), r"RewardConfig\.preset='sac' is invalid: must be one of 'dqn', 'ddpg', 'ppo'"),
-    (dict(render_camera="top"), r"EnvConfig\.render_camera='top' is invalid"),
-    (dict(permutation="perm9"), r"permutation\.name='perm9' is invalid"),
-    (dict(spawn_clearance=float("nan")), r"EnvConfig\.spawn_clearance=nan is invalid"),
-    (dict(warp_speed=3), r"permutation_config\.overrides=\['warp_speed'\] is invalid"),
-])
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        (dict(action_mode="joystick"), r"EnvConfig\.action_mode='joystick' is invalid"),
+        (dict(target_distance=0), r"EnvConfig\.target_distance=0 is invalid"),
+        (dict(target_distance=40.0), r"EnvConfig\.target_distance=40.0 is invalid"),
+        (dict(goal_epsilon=-1), r"EnvConfig\.goal_epsilon=-1 is invalid"),
+        (dict(control_period=0.15), r"EnvConfig\.control_period=0.15 is invalid: must be a whole multiple"),
+        (dict(max_episode_steps=0), r"EnvConfig\.max_episode_steps=0 is invalid"),
+        (dict(reward="sac"), r"RewardConfig\.preset='sac' is invalid: must be one of 'dqn', 'ddpg', 'ppo'"),
+        (dict(render_camera="top"), r"EnvConfig\.render_camera='top' is invalid"),
+        (dict(permutation="perm9"), r"permutation\.name='perm9' is invalid"),
+        (dict(spawn_clearance=float("nan")), r"EnvConfig\.spawn_clearance=nan is invalid"),
+        (dict(warp_speed=3), r"permutation_config\.overrides=\['warp_speed'\] is invalid"),
+    ],
+)
 def test_bad_env_config_is_refused_at_construction(kwargs, match):
     with pytest.raises(ConfigError, match=match):
         UavNavEnv(**kwargs)
@@ -267,8 +270,11 @@ def test_make_vec_works():
 @pytest.mark.slow
 def test_100k_step_random_soak_has_no_nan_and_no_warning():
     steps = 0
-    for name, mode, count in (("perm1", "discrete", 50_000), ("perm3", "continuous", 30_000),
-                              ("complex", "discrete", 20_000)):
+    for name, mode, count in (
+        ("perm1", "discrete", 50_000),
+        ("perm3", "continuous", 30_000),
+        ("complex", "discrete", 20_000),
+    ):
         env = gym.make(ENV_IDS[name], action_mode=mode)
         env.reset(seed=0)
         env.action_space.seed(0)
@@ -287,6 +293,7 @@ def test_100k_step_random_soak_has_no_nan_and_no_warning():
 
 def test_unknown_override_on_a_config_is_refused():
     from uav_mujoco import EnvConfig
+
     with pytest.raises(ConfigError, match=r"UavNavEnv overrides \['warp'\] are invalid: valid EnvConfig fields"):
         UavNavEnv(EnvConfig(), warp=1)
 

@@ -1,4 +1,5 @@
 """Env fidelity and safety: Eq. 1 moves that land at rest, velocity observation, copies, seeds, strict input."""
+
 from __future__ import annotations
 
 import copy
@@ -180,8 +181,9 @@ def test_step_after_the_end_raises():
     env.step(HOVER)
 
 
-@pytest.mark.parametrize("action", [True, np.bool_(False), "22", [[22]], 3.0, np.float32(4), None, 27, -1,
-                                    np.array([1, 2]), np.array([[3]])])
+@pytest.mark.parametrize(
+    "action", [True, np.bool_(False), "22", [[22]], 3.0, np.float32(4), None, 27, -1, np.array([1, 2]), np.array([[3]])]
+)
 def test_bad_discrete_actions_are_refused(action):
     env = UavNavEnv(permutation="perm1")
     env.reset(seed=0)
@@ -204,11 +206,14 @@ def test_bad_continuous_actions_are_refused(action):
         env.step(action)
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    (dict(arena_size=(1000.0, 1000.0, 100.0)), r"SceneConfig\.arena_size=.*voxels; at most 1,000,000"),
-    (dict(voxel_size=0.01), r"SceneConfig\.voxel_size=0.01 is invalid: must be >= 0.05"),
-    (dict(timestep=1e-5), r"SceneConfig\.timestep=1e-05 is invalid: must be in \[0.001, 0.05\]"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(arena_size=(1000.0, 1000.0, 100.0)), r"SceneConfig\.arena_size=.*voxels; at most 1,000,000"),
+        (dict(voxel_size=0.01), r"SceneConfig\.voxel_size=0.01 is invalid: must be >= 0.05"),
+        (dict(timestep=1e-5), r"SceneConfig\.timestep=1e-05 is invalid: must be in \[0.001, 0.05\]"),
+    ],
+)
 def test_lattice_and_timestep_are_bounded_before_allocation(kwargs, message):
     with pytest.raises(ConfigError, match=message):
         SceneConfig(**kwargs)
@@ -247,14 +252,15 @@ def test_uav_model_can_be_included_from_another_folder(tmp_path):
     host = tmp_path / "world.xml"
     host.write_text(f'''<mujoco><option timestep="0.02" integrator="implicitfast"/>
       <worldbody><geom name="ground" type="plane" size="5 5 0.1" pos="0 0 -1"/></worldbody>
-      <include file="{ASSETS / 'uav' / 'uav.xml'}"/></mujoco>''')
+      <include file="{ASSETS / "uav" / "uav.xml"}"/></mujoco>''')
     model = mujoco.MjModel.from_xml_path(str(host))
     _fly_in_host(model, "")
 
 
 def test_uav_model_attaches_without_warnings():
-    host = mujoco.MjSpec.from_string('<mujoco><worldbody><geom type="plane" size="5 5 0.1" pos="0 0 -1"/>'
-                                     '</worldbody></mujoco>')
+    host = mujoco.MjSpec.from_string(
+        '<mujoco><worldbody><geom type="plane" size="5 5 0.1" pos="0 0 -1"/></worldbody></mujoco>'
+    )
     host.option.timestep = 0.02
     host.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     uav = mujoco.MjSpec.from_file(str(ASSETS / "uav" / "uav.xml"))

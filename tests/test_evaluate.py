@@ -1,4 +1,5 @@
 """The evaluation CLI and its parts: baselines with known results, model loading, bad arguments."""
+
 from __future__ import annotations
 
 import importlib.util
@@ -54,8 +55,11 @@ def test_outcome_classification():
 @pytest.mark.parametrize("algorithm", ["ppo", "dqn"])
 def test_models_load_with_and_without_vecnormalize(tmp_path, algorithm):
     preset = load_preset(algorithm)
-    preset["hyperparameters"].update({"n_steps": 32, "batch_size": 32} if algorithm == "ppo" else
-                                     {"learning_starts": 10, "buffer_size": 200, "batch_size": 16})
+    preset["hyperparameters"].update(
+        {"n_steps": 32, "batch_size": 32}
+        if algorithm == "ppo"
+        else {"learning_starts": 10, "buffer_size": 200, "batch_size": 16}
+    )
     venv = make_vec_env("perm1", preset, seed=0, n_envs=1)
     model = build_model(preset, venv, seed=0)
     model.learn(64)
@@ -67,8 +71,23 @@ def test_models_load_with_and_without_vecnormalize(tmp_path, algorithm):
     loaded = load_model(folder)
     assert loaded.algorithm == algorithm and (loaded.vec_normalize is not None) == (algorithm == "ppo")
     out = tmp_path / "table"
-    assert evaluate_cli.main(["--model", str(folder), "--baselines", "greedy", "--permutations", "perm1",
-                              "--episodes", "2", "--out", str(out)]) == 0
+    assert (
+        evaluate_cli.main(
+            [
+                "--model",
+                str(folder),
+                "--baselines",
+                "greedy",
+                "--permutations",
+                "perm1",
+                "--episodes",
+                "2",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     rows = json.loads(out.with_suffix(".json").read_text())["rows"]
     assert [r["policy"] for r in rows] == ["policy", "greedy"] and rows[1]["success_rate"] == 1.0
     assert out.with_suffix(".csv").read_text().startswith("policy,permutation,")
@@ -80,6 +99,7 @@ def test_models_load_with_and_without_vecnormalize(tmp_path, algorithm):
 def test_a_preset_env_table_reaches_training_saving_and_loading(tmp_path):
     from uav_mujoco.agents.loading import env_meta
     from uav_mujoco.agents.presets import merge, parse_assignment
+
     preset = merge(load_preset("ddpg"), parse_assignment("env.command_speed=2.5"))
     preset = merge(preset, parse_assignment("env.observe_velocity=true"))
     preset["hyperparameters"].update({"learning_starts": 10, "buffer_size": 200, "batch_size": 16, "train_freq": 16})
@@ -98,26 +118,36 @@ def test_a_preset_env_table_reaches_training_saving_and_loading(tmp_path):
     assert result.episodes == 2
 
 
-@pytest.mark.parametrize("change, message", [
-    ("env.command_speed=9", "EnvConfig.command_speed=9 is invalid: must be <= the UAV's max_speed=4"),
-    ("env.reward=1", "env.reward is invalid in a preset: it is set by the preset's own keys"),
-    ("env.speed=1", "env.speed is invalid: valid EnvConfig fields are command_speed, control_period"),
-    ("env=3", "key 'env' must be a table of EnvConfig fields"),
-])
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ("env.command_speed=9", "EnvConfig.command_speed=9 is invalid: must be <= the UAV's max_speed=4"),
+        ("env.reward=1", "env.reward is invalid in a preset: it is set by the preset's own keys"),
+        ("env.speed=1", "env.speed is invalid: valid EnvConfig fields are command_speed, control_period"),
+        ("env=3", "key 'env' must be a table of EnvConfig fields"),
+    ],
+)
 def test_bad_preset_env_tables_are_refused(change, message):
     from uav_mujoco.agents.presets import merge, parse_assignment
     from uav_mujoco.errors import ConfigError
+
     with pytest.raises(ConfigError, match=message):
         merge(load_preset("ddpg"), parse_assignment(change))
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--baselines", "astar", "--permutations", "perm9"], "--permutations='perm9' is invalid: valid values are perm1"),
-    (["--baselines", "dijkstra"], "--baselines='dijkstra' is invalid: valid values are astar, local-astar, greedy"),
-    ([], "nothing to evaluate"),
-    (["--baselines", "greedy", "--episodes", "0"], "--episodes=0 is invalid"),
-    (["--model", "no/such/model.zip"], "--model='no/such/model.zip' is invalid: no such file"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (
+            ["--baselines", "astar", "--permutations", "perm9"],
+            "--permutations='perm9' is invalid: valid values are perm1",
+        ),
+        (["--baselines", "dijkstra"], "--baselines='dijkstra' is invalid: valid values are astar, local-astar, greedy"),
+        ([], "nothing to evaluate"),
+        (["--baselines", "greedy", "--episodes", "0"], "--episodes=0 is invalid"),
+        (["--model", "no/such/model.zip"], "--model='no/such/model.zip' is invalid: no such file"),
+    ],
+)
 def test_bad_arguments_are_refused_with_the_valid_values(argv, message, capsys):
     with pytest.raises(SystemExit) as exit_info:
         evaluate_cli.parse_args(argv)

@@ -6,6 +6,7 @@ narrower than the voxel/2 spacing of the sample lines can fall between them); a 
 without a sample point inside must touch a reference voxel (26-adjacent: it holds a sliver thinner than
 the sample spacing); and IoU >= 0.75 per geom (0.7 on whole scenes).
 """
+
 import mujoco
 import numpy as np
 import pytest
@@ -46,7 +47,7 @@ def _adjacent(mask: np.ndarray) -> np.ndarray:
     padded = np.pad(mask, 1)
     n = mask.shape
     for o in OFFSETS:
-        grown |= padded[1 + o[0]:1 + o[0] + n[0], 1 + o[1]:1 + o[1] + n[1], 1 + o[2]:1 + o[2] + n[2]]
+        grown |= padded[1 + o[0] : 1 + o[0] + n[0], 1 + o[1] : 1 + o[1] + n[1], 1 + o[2] : 1 + o[2] + n[2]]
     return grown
 
 
@@ -105,8 +106,10 @@ def test_sphere_fast_path_equals_the_general_path(rng):
 
 @pytest.mark.parametrize("kind,movers", [("empty", 4), ("static", 10), ("complex", 10)])
 def test_local_map_matches_the_reference_on_seeded_scenes(kind, movers):
-    env = UavNavEnv(permutation={"empty": "perm1", "static": "perm6", "complex": "complex"}[kind],
-                    scene=SceneConfig(kind=kind, n_movers=movers))
+    env = UavNavEnv(
+        permutation={"empty": "perm1", "static": "perm6", "complex": "complex"}[kind],
+        scene=SceneConfig(kind=kind, n_movers=movers),
+    )
     for seed in range(4):
         obs, _ = env.reset(seed=seed)
         for _ in range(5):
@@ -135,8 +138,8 @@ def test_foreign_model_sensor_from_any_geoms():
     first = sensor.window_origin_index(data.xpos[model.body("uav").id])
     # the window holds the same voxels as the global grid where it overlaps it
     i, j, k = first
-    inner = static[max(i, 0):i + 15, max(j, 0):j + 15, max(k, 0):k + 15]
-    view = local[0, max(-i, 0):, max(-j, 0):, max(-k, 0):][:inner.shape[0], :inner.shape[1], :inner.shape[2]]
+    inner = static[max(i, 0) : i + 15, max(j, 0) : j + 15, max(k, 0) : k + 15]
+    view = local[0, max(-i, 0) :, max(-j, 0) :, max(-k, 0) :][: inner.shape[0], : inner.shape[1], : inner.shape[2]]
     np.testing.assert_array_equal(view, inner)
 
 
@@ -159,6 +162,7 @@ def test_motion_channels_and_visibility():
 
 def test_map_config_errors():
     from uav_mujoco.errors import ConfigError
+
     with pytest.raises(ConfigError, match="MapConfig.size=14 is invalid: must be odd"):
         MapConfig(size=14)
     with pytest.raises(ConfigError, match="MapConfig.channels=.* is invalid: each entry must be one of"):

@@ -77,6 +77,6 @@ def test_separable_erosion_equals_the_26_neighbour_definition(rng):
             padded = np.pad(expected, 1)
             step = expected.copy()
             for o in OFFSETS:
-                step &= padded[1 + o[0]:13 + o[0], 1 + o[1]:11 + o[1], 1 + o[2]:7 + o[2]]
+                step &= padded[1 + o[0] : 13 + o[0], 1 + o[1] : 11 + o[1], 1 + o[2] : 7 + o[2]]
             expected = step
         assert (erode(free, cells) == expected).all()

@@ -11,7 +11,8 @@ import pytest
 
 import uav_mujoco
 from uav_mujoco.policies import AStarFollower
-from uav_mujoco.recording import Overlays, RolloutRenderer, contact_sheet, play_episode, write_video
+from uav_mujoco.recording import Overlays, RolloutRenderer
+from uav_mujoco.videos import contact_sheet, play_episode, write_video
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -26,7 +27,7 @@ def _project(model, data, camera: str, point, width: int, height: int):
 
 
 def _patch(frame, col, row, r=4):
-    return frame[max(row - r, 0):row + r + 1, max(col - r, 0):col + r + 1].astype(int)
+    return frame[max(row - r, 0) : row + r + 1, max(col - r, 0) : col + r + 1].astype(int)
 
 
 def test_frames_show_the_uav_and_the_goal_where_they_project():
@@ -97,9 +98,27 @@ def test_video_reads_back_with_the_expected_frame_count(tmp_path):
 
 
 def test_record_cli_writes_videos_and_a_sheet(tmp_path):
-    result = subprocess.run([sys.executable, str(ROOT / "training" / "record.py"), "--policy", "astar",
-                             "--permutation", "perm2", "--episodes", "1", "--width", "320", "--height", "240",
-                             "--out-dir", str(tmp_path)], capture_output=True, text=True, timeout=300)
+    result = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "training" / "record.py"),
+            "--policy",
+            "astar",
+            "--permutation",
+            "perm2",
+            "--episodes",
+            "1",
+            "--width",
+            "320",
+            "--height",
+            "240",
+            "--out-dir",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert result.returncode == 0, result.stderr[-2000:]
     assert (tmp_path / "astar_perm2_ep0.mp4").stat().st_size > 1000
     assert (tmp_path / "astar_perm2_sheet.png").exists()
@@ -124,8 +143,9 @@ def test_missing_gl_gives_a_clear_error_and_simulation_still_works(tmp_path, bac
         "except RenderingUnavailable as e:\n"
         "    print('CLEAR', e)\n"
     )
-    result = subprocess.run([sys.executable, "-W", "ignore", "-c", code], env=env, capture_output=True, text=True,
-                            timeout=120)
+    result = subprocess.run(
+        [sys.executable, "-W", "ignore", "-c", code], env=env, capture_output=True, text=True, timeout=120
+    )
     if backend != "bogus" and "CLEAR" not in result.stdout and result.returncode == 0:
         pytest.skip("an OSMesa library is installed on this machine: nothing to simulate")
     assert result.returncode == 0, result.stderr[-2000:]
@@ -135,19 +155,38 @@ def test_missing_gl_gives_a_clear_error_and_simulation_still_works(tmp_path, bac
 
 def test_record_cli_without_gl_exits_with_the_clear_error(tmp_path):
     env = dict(os.environ, MUJOCO_GL="bogus")
-    result = subprocess.run([sys.executable, "-W", "ignore", str(ROOT / "training" / "record.py"), "--policy",
-                             "random", "--permutation", "perm1", "--episodes", "1", "--out-dir", str(tmp_path)],
-                            env=env, capture_output=True, text=True, timeout=300)
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-W",
+            "ignore",
+            str(ROOT / "training" / "record.py"),
+            "--policy",
+            "random",
+            "--permutation",
+            "perm1",
+            "--episodes",
+            "1",
+            "--out-dir",
+            str(tmp_path),
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert result.returncode == 2
     assert "MUJOCO_GL=egl" in result.stderr and "Traceback" not in result.stderr
 
 
 def test_curriculum_video_is_skipped_when_rendering_is_unavailable(monkeypatch, tmp_path):
-    from uav_mujoco import gl, recording
+    from uav_mujoco import gl, videos
+
     monkeypatch.setattr(gl, "_failure", ("bogus", RuntimeError("simulated")))
     from uav_mujoco.nav_env import make_env
+
     with pytest.warns(RuntimeWarning, match="no video recorded"):
-        assert recording.record_policy_video(lambda obs: 13, make_env("perm1"), tmp_path / "v.mp4", seed=0) is None
+        assert videos.record_policy_video(lambda obs: 13, make_env("perm1"), tmp_path / "v.mp4", seed=0) is None
 
 
 def test_gymnasium_render_collection_gathers_the_frames_of_an_episode():
@@ -184,8 +223,10 @@ def test_wire_voxel_style_draws_the_same_boxes_as_outlines():
     env.reset(seed=4)
     with RolloutRenderer(env, 320, 240, "chase", Overlays(False, False, True, voxel_style="wire")) as r:
         r.frame()
-        kinds = [int(r._renderer.scene.geoms[i].type) for i in range(r._renderer.scene.ngeom - r.added_geoms,
-                                                                      r._renderer.scene.ngeom)]
+        kinds = [
+            int(r._renderer.scene.geoms[i].type)
+            for i in range(r._renderer.scene.ngeom - r.added_geoms, r._renderer.scene.ngeom)
+        ]
         assert r.added_geoms == len(r.voxel_boxes()) > 0
         assert int(mujoco.mjtGeom.mjGEOM_LINEBOX) in kinds
     with pytest.raises(ValueError, match="voxel_style='dots' is invalid"):
@@ -194,6 +235,7 @@ def test_wire_voxel_style_draws_the_same_boxes_as_outlines():
 
 def test_rendering_leaves_the_observations_unchanged():
     from uav_mujoco.sensor import MapConfig
+
     cfg = MapConfig(channels=("occupancy", "movers", "previous"))
     plain = gym.make(uav_mujoco.ENV_IDS["perm3"], map=cfg)
     watched = gym.make(uav_mujoco.ENV_IDS["perm3"], map=cfg)
@@ -208,7 +250,8 @@ def test_rendering_leaves_the_observations_unchanged():
 
 
 def test_smooth_playback_renders_the_physics_states_inside_each_step():
-    from uav_mujoco.recording import frame_every, video_fps
+    from uav_mujoco.videos import frame_every, video_fps
+
     env = gym.make(uav_mujoco.ENV_IDS["perm1"])
     follower = AStarFollower(env)
     config = env.unwrapped.config
@@ -230,6 +273,7 @@ def test_smooth_playback_renders_the_physics_states_inside_each_step():
 
 def test_captions_carry_the_episode_and_change_with_the_outcome():
     from uav_mujoco.video_layout import OUTCOME_COLOURS, band_height, caption
+
     frame = np.full((120, 160, 3), 90, dtype=np.uint8)
     band = band_height(160)
     a, b = caption(frame, "ppo | perm2 | step 3", "success"), caption(frame, "ppo | perm2 | step 3", "static")
@@ -248,7 +292,7 @@ def test_captions_carry_the_episode_and_change_with_the_outcome():
         frames, info = play_episode(env, follower, r, seed=1, on_start=follower.reset, label="astar", hold=0.4)
     held = round(0.4 / env.unwrapped.config.period)
     assert len(frames) == 1 + info["steps"] + held and frames[0].shape == (120 + band, 160, 3)
-    assert all(np.array_equal(f, frames[-1]) for f in frames[-held - 1:])
+    assert all(np.array_equal(f, frames[-1]) for f in frames[-held - 1 :])
     last_band = frames[-1][:band].astype(int)
     assert np.all(np.abs(last_band - OUTCOME_COLOURS["success"]) < 40, axis=2).sum() > 10
     assert np.all(np.abs(frames[0][:band].astype(int) - OUTCOME_COLOURS["success"]) < 40, axis=2).sum() == 0
@@ -256,6 +300,7 @@ def test_captions_carry_the_episode_and_change_with_the_outcome():
 
 def test_montage_tiles_episodes_into_a_grid():
     from uav_mujoco.video_layout import tile
+
     videos = [[np.full((20, 30, 3), 10 * (i + 1), np.uint8)] * n for i, n in enumerate((3, 5, 2))]
     grid = tile(videos)
     assert len(grid) == 5 and grid[0].shape == (40, 60, 3)  # 3 episodes: 2 x 2 tiles
@@ -268,8 +313,20 @@ def test_montage_tiles_episodes_into_a_grid():
 
 
 def test_record_cli_grid_and_compare(tmp_path):
-    base = [sys.executable, str(ROOT / "training" / "record.py"), "--permutation", "perm1", "--episodes", "2",
-            "--width", "160", "--height", "120", "--out-dir", str(tmp_path)]
+    base = [
+        sys.executable,
+        str(ROOT / "training" / "record.py"),
+        "--permutation",
+        "perm1",
+        "--episodes",
+        "2",
+        "--width",
+        "160",
+        "--height",
+        "120",
+        "--out-dir",
+        str(tmp_path),
+    ]
     for extra in (["--policy", "greedy", "--grid"], ["--policy", "greedy", "--compare", "astar", "--fps", "0"]):
         result = subprocess.run(base + extra, capture_output=True, text=True, timeout=300)
         assert result.returncode == 0, result.stderr[-2000:]

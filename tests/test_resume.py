@@ -3,6 +3,7 @@
 Interruptions are injected in-process (an exception raised at a chosen moment leaves on disk exactly what a
 kill there would, since every file is written atomically), so these tests wait on events, not on time.
 """
+
 from __future__ import annotations
 
 import json
@@ -31,8 +32,15 @@ class Interrupt(Exception):
 
 def _config(**changes) -> RunConfig:
     presets = resolve_presets(("dqn",), {}, {"dqn": TINY_DQN})
-    base = dict(algorithms=("dqn",), stages=("perm1", "perm2"), steps_per_stage=600, eval_freq=200,
-                eval_episodes=2, presets=presets, record_video=False)
+    base = dict(
+        algorithms=("dqn",),
+        stages=("perm1", "perm2"),
+        steps_per_stage=600,
+        eval_freq=200,
+        eval_episodes=2,
+        presets=presets,
+        record_video=False,
+    )
     base.update(changes)
     return RunConfig(**base)
 
@@ -61,11 +69,11 @@ def test_uninterrupted_run_evaluates_each_step_once(reference):
 
 # where an interruption lands: (function patched, which call of it raises, before or after the original)
 KILL_POINTS = [
-    ("record", "before"),            # during an evaluation, before its checkpoint
-    ("write_rows", "before"),        # after the checkpoint, before the rows
-    ("_commit", "before"),           # after the rows, before state.json
-    ("_commit", "after"),            # just after a commit
-    ("on_step", "before"),           # during learning, between evaluations
+    ("record", "before"),  # during an evaluation, before its checkpoint
+    ("write_rows", "before"),  # after the checkpoint, before the rows
+    ("_commit", "before"),  # after the rows, before state.json
+    ("_commit", "after"),  # just after a commit
+    ("on_step", "before"),  # during learning, between evaluations
 ]
 
 
@@ -75,6 +83,7 @@ def _interrupt(monkeypatch, where: str, when: str, nth: int) -> None:
         target, name = run_state, "write_rows"
     elif where == "on_step":
         from uav_mujoco.agents import curriculum
+
         target, name = curriculum.StageCallback, "_on_step"
     else:
         target, name = run_state.Progress, where
@@ -88,12 +97,12 @@ def _interrupt(monkeypatch, where: str, when: str, nth: int) -> None:
         if calls["n"] == nth and when == "after":
             raise Interrupt(f"{where} #{nth}")
         return out
+
     monkeypatch.setattr(target, name, patched)
 
 
 @pytest.mark.slow
-def test_resume_after_interruptions_at_random_points_matches_an_uninterrupted_run(tmp_path, reference,
-                                                                                   monkeypatch):
+def test_resume_after_interruptions_at_random_points_matches_an_uninterrupted_run(tmp_path, reference, monkeypatch):
     rng = np.random.default_rng(0)
     folder = tmp_path / "dqn"
     interruptions = 0
@@ -167,21 +176,38 @@ def test_missing_state_with_evaluations_is_a_clear_error(tmp_path, monkeypatch):
 
 
 def _cli(*args: str, cwd: Path, timeout: int = 900) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, str(SCRIPT), *args], capture_output=True, text=True, cwd=cwd,
-                          timeout=timeout)
+    return subprocess.run(
+        [sys.executable, str(SCRIPT), *args], capture_output=True, text=True, cwd=cwd, timeout=timeout
+    )
 
 
-TINY_ARGS = ["--algo", "dqn", "--stages", "perm1", "--steps-per-stage", "200", "--eval-freq", "100",
-             "--eval-episodes", "1", "--no-progress", "--no-video", "--set", "dqn.hyperparameters.learning_starts=50",
-             "--set", "dqn.hyperparameters.buffer_size=1000", "--set", "dqn.hyperparameters.batch_size=16"]
+TINY_ARGS = [
+    "--algo",
+    "dqn",
+    "--stages",
+    "perm1",
+    "--steps-per-stage",
+    "200",
+    "--eval-freq",
+    "100",
+    "--eval-episodes",
+    "1",
+    "--no-progress",
+    "--no-video",
+    "--set",
+    "dqn.hyperparameters.learning_starts=50",
+    "--set",
+    "dqn.hyperparameters.buffer_size=1000",
+    "--set",
+    "dqn.hyperparameters.batch_size=16",
+]
 
 
 def test_cli_refuses_resume_flags_that_contradict_the_run_and_bad_config(tmp_path):
     run = tmp_path / "run"
     done = _cli(*TINY_ARGS, "--run-dir", str(run), cwd=tmp_path)
     assert done.returncode == 0, done.stderr[-2000:]
-    refused = _cli("--resume", str(run), "--algo", "ppo", "--stages", "perm5", "--steps-per-stage", "99",
-                   cwd=tmp_path)
+    refused = _cli("--resume", str(run), "--algo", "ppo", "--stages", "perm5", "--steps-per-stage", "99", cwd=tmp_path)
     assert refused.returncode == 2
     assert "--algo (stored: ('dqn',))" in refused.stderr and "--stages (stored: ('perm1',))" in refused.stderr
     assert "--steps-per-stage (stored: 200)" in refused.stderr and "Traceback" not in refused.stderr
@@ -198,8 +224,16 @@ def test_cli_refuses_resume_flags_that_contradict_the_run_and_bad_config(tmp_pat
 
 @pytest.mark.slow
 def test_two_trainers_started_at_once_get_their_own_folders(tmp_path):
-    procs = [subprocess.Popen([sys.executable, str(SCRIPT), *TINY_ARGS], cwd=tmp_path, stdout=subprocess.PIPE,
-                              stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    procs = [
+        subprocess.Popen(
+            [sys.executable, str(SCRIPT), *TINY_ARGS],
+            cwd=tmp_path,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for _ in range(2)
+    ]
     outs = [p.communicate(timeout=900) for p in procs]
     assert all(p.returncode == 0 for p in procs), [o[1][-1500:] for o in outs]
     folders = sorted(path for path in (tmp_path / "runs").iterdir())

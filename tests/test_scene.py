@@ -14,8 +14,10 @@ KINDS = [("empty", 0), ("static", 4), ("complex", 10)]
 
 
 def _model_arrays(model):
-    return {name: getattr(model, name).copy() for name in
-            ("geom_pos", "geom_size", "geom_quat", "geom_type", "body_pos", "body_mass")}
+    return {
+        name: getattr(model, name).copy()
+        for name in ("geom_pos", "geom_size", "geom_quat", "geom_type", "body_pos", "body_mass")
+    }
 
 
 @pytest.mark.parametrize("kind,movers", KINDS)
@@ -51,7 +53,7 @@ def _probe_contacts(scene, position):
     data.qpos[scene.uav_qpos] = position
     mujoco.mj_forward(scene.model, data)
     touched = set()
-    for c in data.contact[:data.ncon]:
+    for c in data.contact[: data.ncon]:
         other = c.geom2 if c.geom1 == scene.uav_geom else c.geom1
         touched.add(scene.model.geom(other).name)
     return touched
@@ -104,8 +106,9 @@ def test_committed_assets_match_the_generator(tmp_path):
     committed = sorted(p.relative_to(ASSETS) for p in ASSETS.rglob("*") if p.is_file())
     assert fresh == committed
     for rel in fresh:
-        assert filecmp.cmp(tmp_path / rel, ASSETS / rel, shallow=False), f"assets/{rel} is stale: run " \
-            "python -m uav_mujoco.export --assets"
+        assert filecmp.cmp(tmp_path / rel, ASSETS / rel, shallow=False), (
+            f"assets/{rel} is stale: run python -m uav_mujoco.export --assets"
+        )
 
 
 def test_committed_assets_load_anywhere_and_step_cleanly(tmp_path, monkeypatch):
@@ -146,40 +149,42 @@ def test_movers_stay_out_of_static_obstacles_for_60_seconds():
 
 
 def test_movers_move_at_their_speed():
-    scene = build_scene(SceneConfig(kind="static", n_movers=6, mover_speed_range=(0.5, 0.5)),
-                        np.random.default_rng(5))
+    scene = build_scene(SceneConfig(kind="static", n_movers=6, mover_speed_range=(0.5, 0.5)), np.random.default_rng(5))
     start = scene.movers.reset().copy()
     after = scene.movers.advance(0.01)
     # orbits move along an arc; over 0.01 s the chord differs from it by < 1e-7 m
     np.testing.assert_allclose(np.linalg.norm(after - start, axis=1), 0.005, atol=1e-6)
 
 
-@pytest.mark.parametrize("kwargs,field", [
-    (dict(kind="maze"), "kind"),
-    (dict(arena_size=(10, 0, 4)), "arena_size"),
-    (dict(arena_size=(10, -1, 4)), "arena_size"),
-    (dict(arena_size=(1, 10, 4)), "arena_size"),
-    (dict(voxel_size=0), "voxel_size"),
-    (dict(voxel_size=float("nan")), "voxel_size"),
-    (dict(kind="static", n_walls=-1), "n_walls"),
-    (dict(kind="static", n_pillars=2.5), "n_pillars"),
-    (dict(kind="static", n_pillars=400), "n_pillars"),
-    (dict(kind="complex", n_floating=200), "n_floating"),
-    (dict(n_movers=-2), "n_movers"),
-    (dict(n_movers=500), "n_movers"),
-    (dict(mover_motions=("zigzag",)), "mover_motions"),
-    (dict(mover_motions=()), "mover_motions"),
-    (dict(mover_speed_range=(0.0, 1.0)), "mover_speed_range"),
-    (dict(mover_speed_range=(1.0, 0.5)), "mover_speed_range"),
-    (dict(mover_speed_range=(-1.0, 1.0)), "mover_speed_range"),
-    (dict(mover_radius=0), "mover_radius"),
-    (dict(wall_thickness=-0.1), "wall_thickness"),
-    (dict(wall_length_range=(2, 50)), "wall_length_range"),
-    (dict(floating_size_range=(0.5, 3.5)), "floating_size_range"),
-    (dict(pillar_radius_range=(0.3, 0.1)), "pillar_radius_range"),
-    (dict(tunnel_inner=(1.0, 0.0)), "tunnel_inner"),
-    (dict(timestep=0), "timestep"),
-])
+@pytest.mark.parametrize(
+    "kwargs,field",
+    [
+        (dict(kind="maze"), "kind"),
+        (dict(arena_size=(10, 0, 4)), "arena_size"),
+        (dict(arena_size=(10, -1, 4)), "arena_size"),
+        (dict(arena_size=(1, 10, 4)), "arena_size"),
+        (dict(voxel_size=0), "voxel_size"),
+        (dict(voxel_size=float("nan")), "voxel_size"),
+        (dict(kind="static", n_walls=-1), "n_walls"),
+        (dict(kind="static", n_pillars=2.5), "n_pillars"),
+        (dict(kind="static", n_pillars=400), "n_pillars"),
+        (dict(kind="complex", n_floating=200), "n_floating"),
+        (dict(n_movers=-2), "n_movers"),
+        (dict(n_movers=500), "n_movers"),
+        (dict(mover_motions=("zigzag",)), "mover_motions"),
+        (dict(mover_motions=()), "mover_motions"),
+        (dict(mover_speed_range=(0.0, 1.0)), "mover_speed_range"),
+        (dict(mover_speed_range=(1.0, 0.5)), "mover_speed_range"),
+        (dict(mover_speed_range=(-1.0, 1.0)), "mover_speed_range"),
+        (dict(mover_radius=0), "mover_radius"),
+        (dict(wall_thickness=-0.1), "wall_thickness"),
+        (dict(wall_length_range=(2, 50)), "wall_length_range"),
+        (dict(floating_size_range=(0.5, 3.5)), "floating_size_range"),
+        (dict(pillar_radius_range=(0.3, 0.1)), "pillar_radius_range"),
+        (dict(tunnel_inner=(1.0, 0.0)), "tunnel_inner"),
+        (dict(timestep=0), "timestep"),
+    ],
+)
 def test_bad_scene_config_names_the_field(kwargs, field):
     with pytest.raises(ConfigError, match=rf"SceneConfig\.{field}=.* is invalid: "):
         SceneConfig(**kwargs)
@@ -195,5 +200,6 @@ def test_default_counts_follow_the_kind():
     static = SceneConfig(kind="static")
     assert static.active_count("n_walls") == 4 and static.active_count("n_floating") == 0
     from dataclasses import replace
+
     complex_ = replace(static, kind="complex")
     assert complex_.active_count("n_floating") == 5 and complex_.active_count("n_tunnels") == 2

@@ -1,5 +1,6 @@
 """What a new user meets: light imports and fast --help, run reports as they happen, outputs that stay
 out of the tracked tree, a chase camera that keeps the UAV in view, previews with the UAV in free space."""
+
 from __future__ import annotations
 
 import io
@@ -30,8 +31,13 @@ MODULES_AFTER = (
 
 
 def _loaded_by_help(script: Path) -> set[str]:
-    result = subprocess.run([sys.executable, "-c", MODULES_AFTER.format(script=str(script))], capture_output=True,
-                            text=True, timeout=120, cwd=ROOT)
+    result = subprocess.run(
+        [sys.executable, "-c", MODULES_AFTER.format(script=str(script))],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=ROOT,
+    )
     assert result.returncode == 0, result.stderr[-2000:]
     assert "usage:" in result.stdout
     line = [ln for ln in result.stderr.splitlines() if ln.startswith("LOADED")][-1]
@@ -50,27 +56,64 @@ def test_help_is_parsed_before_the_heavy_imports(script):
     assert _loaded_by_help(ROOT / "training" / script) == set()
 
 
-ROW = {"algorithm": "dqn", "stage": 2, "permutation": "perm2", "timesteps": 12000, "stage_timesteps": 8000,
-       "wall_time": 300.0, "success_rate": 0.85, "static_collision_rate": 0.1, "dynamic_collision_rate": 0.05,
-       "timeout_rate": 0.0, "spl": 0.61}
+ROW = {
+    "algorithm": "dqn",
+    "stage": 2,
+    "permutation": "perm2",
+    "timesteps": 12000,
+    "stage_timesteps": 8000,
+    "wall_time": 300.0,
+    "success_rate": 0.85,
+    "static_collision_rate": 0.1,
+    "dynamic_collision_rate": 0.05,
+    "timeout_rate": 0.0,
+    "spl": 0.61,
+}
 
 
 def test_an_evaluation_is_one_labelled_line():
     line = evaluation_line("dqn perm2 [stage 2/6]", ROW, 16000, 0.9)
-    assert line == ("dqn perm2 [stage 2/6] step 8,000/16,000: success 0.85 (best 0.90), collisions 0.10 static / "
-                    "0.05 dynamic, timeouts 0.00, SPL 0.61")
+    assert line == (
+        "dqn perm2 [stage 2/6] step 8,000/16,000: success 0.85 (best 0.90), collisions 0.10 static / "
+        "0.05 dynamic, timeouts 0.00, SPL 0.61"
+    )
 
 
 def test_the_end_table_has_one_row_per_stage_with_its_wall_time():
-    rows = [dict(ROW, stage=1, permutation="perm1", wall_time=100.0, success_rate=0.9),
-            dict(ROW, stage=1, permutation="perm1", wall_time=160.0, success_rate=0.95),
-            dict(ROW, wall_time=400.0)]
+    rows = [
+        dict(ROW, stage=1, permutation="perm1", wall_time=100.0, success_rate=0.9),
+        dict(ROW, stage=1, permutation="perm1", wall_time=160.0, success_rate=0.95),
+        dict(ROW, wall_time=400.0),
+    ]
     assert [(r["stage"], seconds) for r, seconds in stage_rows(rows)] == [(1, 160.0), (2, 240.0)]
     lines = results_table({"dqn": rows}).splitlines()
-    assert lines[0].split() == ["algorithm", "stage", "success", "best", "static", "dynamic", "SPL", "steps",
-                                "wall", "time"]
-    assert lines[2].split() == ["dqn", "1", "perm1", "0.95", "0.95", "0.10", "0.05", "0.61", "8,000", "2", "min",
-                                "40", "s"]
+    assert lines[0].split() == [
+        "algorithm",
+        "stage",
+        "success",
+        "best",
+        "static",
+        "dynamic",
+        "SPL",
+        "steps",
+        "wall",
+        "time",
+    ]
+    assert lines[2].split() == [
+        "dqn",
+        "1",
+        "perm1",
+        "0.95",
+        "0.95",
+        "0.10",
+        "0.05",
+        "0.61",
+        "8,000",
+        "2",
+        "min",
+        "40",
+        "s",
+    ]
     assert lines[3].split()[:5] == ["dqn", "2", "perm2", "0.85", "0.85"]
 
 
@@ -97,8 +140,21 @@ def test_readme_commands_with_defaults_write_only_git_ignored_files(tmp_path):
     repository root: every file they write lies under a path the repository ignores."""
     commands = [
         [sys.executable, "-m", "uav_mujoco.preview", "--kind", "static", "--width", "160", "--height", "120"],
-        [sys.executable, str(ROOT / "training" / "record.py"), "--policy", "astar", "--permutation", "perm2",
-         "--episodes", "1", "--width", "160", "--height", "120", "--gif"],
+        [
+            sys.executable,
+            str(ROOT / "training" / "record.py"),
+            "--policy",
+            "astar",
+            "--permutation",
+            "perm2",
+            "--episodes",
+            "1",
+            "--width",
+            "160",
+            "--height",
+            "120",
+            "--gif",
+        ],
         [sys.executable, "-m", "uav_mujoco.export", "--uav", "--out", "outputs/my_uav/"],
     ]
     for command in commands:
@@ -125,15 +181,17 @@ def test_the_chase_camera_keeps_the_uav_in_view():
             gap = float(np.linalg.norm(renderer._eye - env.unwrapped.position))
             full = gap if full is None else max(full, gap)
             pulled += gap < 2.0  # the chase camera sits sqrt(5) = 2.24 m from the UAV
+
         for seed in range(1_000_000, 1_000_010):
             fly_episode(env, follower, seed, follower.reset, after)
-    assert full == pytest.approx(5 ** 0.5, abs=0.05)
+    assert full == pytest.approx(5**0.5, abs=0.05)
     assert pulled >= 3
     assert min(seen) >= 20, seen
 
 
 def test_voxel_boxes_between_the_camera_and_the_uav_are_not_drawn():
     from uav_mujoco.recording import _segment_hits_box
+
     a, b = np.zeros(3), np.array([2.0, 0.0, 0.0])
     assert _segment_hits_box(a, b, np.array([1.0, 0.0, 0.0]), np.full(3, 0.2))
     assert not _segment_hits_box(a, b, np.array([1.0, 1.0, 0.0]), np.full(3, 0.2))
@@ -144,6 +202,7 @@ def test_previews_place_the_uav_in_free_space():
     from uav_mujoco.scene import build_scene
     from uav_mujoco.scene_config import SceneConfig
     from uav_mujoco.spawn import free_point_near
+
     for kind in ("static", "complex"):
         scene = build_scene(SceneConfig(kind=kind, n_movers=4), np.random.default_rng(0))
         point = free_point_near(scene, (0.0, 0.0, 1.0))

@@ -6,6 +6,7 @@ Per run: config.json, command.txt, summary.json and, per algorithm, eval.csv and
 checkpoints and logs stay in the run folder. Also writes <out>/summary.md, a table of each stage's
 best and last evaluation.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -21,8 +22,11 @@ def main() -> int:
     p.add_argument("runs", nargs="+", type=Path)
     p.add_argument("--out", type=Path, required=True)
     args = p.parse_args()
-    lines = ["| run | algorithm | stage | steps | best success | last success | last collision (static/dynamic) "
-             "| last SPL | wall time (s) |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    lines = [
+        "| run | algorithm | stage | steps | best success | last success | last collision (static/dynamic) "
+        "| last SPL | wall time (s) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
     for run in args.runs:
         if not (run / "config.json").exists():
             p.error(f"{run} is not a run folder (no config.json)")
@@ -41,10 +45,12 @@ def main() -> int:
                 mine = [r for r in rows if r["permutation"] == stage]
                 last = mine[-1]
                 best = max(float(r["success_rate"]) for r in mine)
-                lines.append(f"| {run.name} | {algo_dir.name} | {stage} | {last['stage_timesteps']} | {best:.2f} | "
-                             f"{float(last['success_rate']):.2f} | {float(last['static_collision_rate']):.2f}/"
-                             f"{float(last['dynamic_collision_rate']):.2f} | {float(last['spl']):.2f} | "
-                             f"{last['wall_time']} |")
+                lines.append(
+                    f"| {run.name} | {algo_dir.name} | {stage} | {last['stage_timesteps']} | {best:.2f} | "
+                    f"{float(last['success_rate']):.2f} | {float(last['static_collision_rate']):.2f}/"
+                    f"{float(last['dynamic_collision_rate']):.2f} | {float(last['spl']):.2f} | "
+                    f"{last['wall_time']} |"
+                )
     (args.out / "summary.md").write_text("\n".join(lines) + "\n")
     print((args.out / "summary.md").read_text())
     return 0

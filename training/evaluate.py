@@ -8,6 +8,7 @@ the same episodes. Success, static and dynamic collision rate, timeout rate, mea
 SPL (failures count 0) and mean steps per episode. Use seeds disjoint from training (small seeds) and
 from the trainer's evaluation (10^6 + i): the default 5,000,000 is.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -24,8 +25,18 @@ if str(ROOT) not in sys.path:
 DEFAULT_SEED_START = 5_000_000
 BASELINE_NAMES = ("astar", "local-astar", "greedy", "random")
 PERMUTATION_NAMES = ("perm1", "perm2", "perm3", "perm4", "perm5", "perm6", "complex")
-COLUMNS = ("policy", "permutation", "episodes", "success_rate", "static_collision_rate", "dynamic_collision_rate",
-           "timeout_rate", "mean_path_length", "spl", "mean_steps")
+COLUMNS = (
+    "policy",
+    "permutation",
+    "episodes",
+    "success_rate",
+    "static_collision_rate",
+    "dynamic_collision_rate",
+    "timeout_rate",
+    "mean_path_length",
+    "spl",
+    "mean_steps",
+)
 
 
 def _list(value: str, allowed: tuple[str, ...], flag: str) -> list[str]:
@@ -34,24 +45,40 @@ def _list(value: str, allowed: tuple[str, ...], flag: str) -> list[str]:
         return list(allowed)
     bad = [v for v in items if v not in allowed]
     if bad or not items:
-        raise argparse.ArgumentTypeError(f"{flag}={value!r} is invalid: valid values are {', '.join(allowed)}"
-                                         + (" or all" if flag == "--permutations" else ""))
+        raise argparse.ArgumentTypeError(
+            f"{flag}={value!r} is invalid: valid values are {', '.join(allowed)}"
+            + (" or all" if flag == "--permutations" else "")
+        )
     return items
 
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--model", action="append", default=[], metavar="PATH",
-                   help="a model .zip or a policy folder (repeatable); its VecNormalize statistics load with it")
+    p.add_argument(
+        "--model",
+        action="append",
+        default=[],
+        metavar="PATH",
+        help="a model .zip or a policy folder (repeatable); its VecNormalize statistics load with it",
+    )
     p.add_argument("--algo", choices=("ppo", "dqn", "ddpg"), help="algorithm of --model (default: inferred)")
-    p.add_argument("--baselines", default="", metavar="LIST",
-                   help=f"comma-separated baselines: {', '.join(BASELINE_NAMES)}")
-    p.add_argument("--permutations", default="perm2", metavar="LIST",
-                   help=f"comma-separated: {', '.join(PERMUTATION_NAMES)} or all")
+    p.add_argument(
+        "--baselines", default="", metavar="LIST", help=f"comma-separated baselines: {', '.join(BASELINE_NAMES)}"
+    )
+    p.add_argument(
+        "--permutations",
+        default="perm2",
+        metavar="LIST",
+        help=f"comma-separated: {', '.join(PERMUTATION_NAMES)} or all",
+    )
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--seed-start", type=int, default=DEFAULT_SEED_START)
-    p.add_argument("--action-mode", choices=("discrete", "continuous"), default="discrete",
-                   help="action mode for the baselines (models use their own)")
+    p.add_argument(
+        "--action-mode",
+        choices=("discrete", "continuous"),
+        default="discrete",
+        help="action mode for the baselines (models use their own)",
+    )
     p.add_argument("--out", type=Path, help="write OUT.json and OUT.csv (default: print only)")
     return p
 
@@ -91,14 +118,17 @@ def policies(args):
 
         def factory(permutation, loaded=loaded):
             return loaded.make_env(permutation), model_policy(loaded.model, loaded.vec_normalize), None
+
         # a policy folder by its name, a zip by its folder and stem (runs hold many best_model.zip)
         name = Path(path).name if Path(path).is_dir() else f"{loaded.path.parent.name}/{loaded.path.stem}"
         out.append((name, factory))
     for name in args.baselines:
+
         def factory(permutation, name=name):
             env = make_env(permutation, action_mode=args.action_mode)
             policy = make_baseline(name, env, seed=args.seed_start)
             return env, policy, policy.reset
+
         out.append((name, factory))
     return out
 
@@ -114,8 +144,7 @@ def run(args) -> list[dict]:
             env.close()
             row = {"policy": name, "permutation": permutation, **result.as_dict()}
             rows.append(row)
-            print(f"  {name:<16} {permutation:<8} success {row['success_rate']:.2f}  SPL {row['spl']:.2f}",
-                  flush=True)
+            print(f"  {name:<16} {permutation:<8} success {row['success_rate']:.2f}  SPL {row['spl']:.2f}", flush=True)
     return rows
 
 

@@ -5,6 +5,7 @@
 
 The policy folder loads with ``training/evaluate.py --model FOLDER`` and ``training/record.py``.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -43,10 +44,18 @@ def main(argv: list[str] | None = None) -> int:
     preset = config["presets"][args.algo]
     command = (args.run / "command.txt").read_text().strip() if (args.run / "command.txt").exists() else ""
     from uav_mujoco.agents.loading import env_meta, export_policy, load_model
-    meta = {"algorithm": args.algo, "stage": k + 1, "permutation": permutation, "which": args.which,
-            "stages": config["stages"], "variant": preset.get("variant", "paper"),
-            **env_meta(preset), "trained_by": command,
-            "timesteps": None}
+
+    meta = {
+        "algorithm": args.algo,
+        "stage": k + 1,
+        "permutation": permutation,
+        "which": args.which,
+        "stages": config["stages"],
+        "variant": preset.get("variant", "paper"),
+        **env_meta(preset),
+        "trained_by": command,
+        "timesteps": None,
+    }
     meta["timesteps"] = int(load_model(model, args.algo).model.num_timesteps)
     print(export_policy(model, args.out, meta))
     return 0

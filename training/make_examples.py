@@ -5,8 +5,9 @@
 
 Previews of the three scene kinds (seed 0, the UAV at the free point nearest the arena's centre) and
 one-episode gifs of the A* follower and of each committed policy in results/policies/, on episode seeds
-outside training and the trainer's evaluation. Every other tool writes under outputs/ by default.
+outside training and the trainer's evaluation: smooth (real time), captioned, the outcome on the last frame. Every other tool writes under outputs/ by default.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -27,7 +28,9 @@ GIFS = (
     ("dqn_perm6", "results/policies/dqn", "perm6", 5_000_003),
     ("ddpg_perm6", "results/policies/ddpg", "perm6", 5_000_003),
 )
-GIF_SIZE = (400, 300)
+GIF_SIZE = (320, 240)
+GIF_FPS = 12.5
+"""Frames per simulated second of the example gifs (real time; half the videos' default keeps them small)."""
 
 
 def make_previews(out: Path) -> list[Path]:
@@ -37,6 +40,7 @@ def make_previews(out: Path) -> list[Path]:
     from uav_mujoco.scene import build_scene
     from uav_mujoco.scene_config import SceneConfig
     from uav_mujoco.spawn import free_point_near
+
     written = []
     for kind, movers in PREVIEWS:
         scene = build_scene(SceneConfig(kind=kind, n_movers=movers), np.random.default_rng(0))
@@ -50,7 +54,9 @@ def make_gifs(out: Path) -> list[Path]:
     from uav_mujoco.agents.loading import load_model
     from uav_mujoco.baselines import make_baseline
     from uav_mujoco.nav_env import make_env
-    from uav_mujoco.recording import Overlays, RolloutRenderer, play_episode, write_video
+    from uav_mujoco.recording import Overlays, RolloutRenderer
+    from uav_mujoco.videos import play_episode, video_fps, write_video
+
     written = []
     for name, source, permutation, seed in GIFS:
         on_start = None
@@ -61,18 +67,20 @@ def make_gifs(out: Path) -> list[Path]:
             env = make_env(permutation)
             policy = make_baseline(source, env)
             on_start = policy.reset
+        label = f"{name.split('_')[0]} | {permutation} | seed {seed}"
         with RolloutRenderer(env, *GIF_SIZE, "chase", Overlays(astar=source == "astar")) as renderer:
-            frames, info = play_episode(env, policy, renderer, seed, on_start)
+            frames, info = play_episode(env, policy, renderer, seed, on_start, fps=GIF_FPS, label=label, hold=1.0)
         env.close()
-        path = write_video(frames, out / f"{name}.gif", fps=1.0 / env.unwrapped.config.period)
+        path = write_video(frames, out / f"{name}.gif", fps=video_fps(env.unwrapped.config, GIF_FPS))
         print(f"{path}  ({len(frames)} frames, {outcome(info)})", flush=True)
         written.append(path)
     return written
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="make_examples.py", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog="make_examples.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument("--only", choices=("previews", "gifs"), help="regenerate one kind of example")
     p.add_argument("--out", type=Path, default=RENDERS, help="folder (default: the committed renders/)")
     args = p.parse_args(argv)

@@ -4,6 +4,7 @@ trained on the last permutation from the start (the paper's "straight to Phase 3
     python training/plot_ablation.py --curriculum runs/A/ppo/eval.csv --direct runs/B/ppo/eval.csv \\
         --out results/ablation/ppo_curriculum_vs_direct.png
 """
+
 from __future__ import annotations
 
 import argparse
@@ -27,6 +28,7 @@ def main(argv: list[str] | None = None) -> int:
         if not path.exists():
             p.error(f"{path} does not exist")
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -36,13 +38,31 @@ def main(argv: list[str] | None = None) -> int:
     last = curriculum[-1]["permutation"]
     fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=100)
     xs = [int(r["timesteps"]) for r in curriculum]
-    ax.plot(xs, [float(r["success_rate"]) for r in curriculum], color="0.7", marker="o", markersize=2,
-            label="curriculum, on each stage's permutation")
+    ax.plot(
+        xs,
+        [float(r["success_rate"]) for r in curriculum],
+        color="0.7",
+        marker="o",
+        markersize=2,
+        label="curriculum, on each stage's permutation",
+    )
     on_last = [r for r in curriculum if r["permutation"] == last]
-    ax.plot([int(r["timesteps"]) for r in on_last], [float(r["success_rate"]) for r in on_last], color="C0",
-            marker="o", markersize=4, label=f"curriculum, on {last}")
-    ax.plot([int(r["timesteps"]) for r in direct], [float(r["success_rate"]) for r in direct], color="C3",
-            marker="s", markersize=3, label=f"{direct[0]['permutation']} from the start")
+    ax.plot(
+        [int(r["timesteps"]) for r in on_last],
+        [float(r["success_rate"]) for r in on_last],
+        color="C0",
+        marker="o",
+        markersize=4,
+        label=f"curriculum, on {last}",
+    )
+    ax.plot(
+        [int(r["timesteps"]) for r in direct],
+        [float(r["success_rate"]) for r in direct],
+        color="C3",
+        marker="s",
+        markersize=3,
+        label=f"{direct[0]['permutation']} from the start",
+    )
     ax.set_ylim(-0.02, 1.02)
     ax.set_xlabel("total environment steps")
     ax.set_ylabel("evaluation success rate (20 episodes)")

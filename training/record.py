@@ -12,6 +12,7 @@ episodes as one grid video OUT/<name>_grid.mp4 instead; with --compare, the two 
 the same seeds, OUT/<name>_vs_<other>_ep<i>.mp4. Frames come from the physics states inside each step
 at --fps frames per simulated second (default 25), so the video plays in real time.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -25,22 +26,27 @@ def parser() -> argparse.ArgumentParser:
     from uav_mujoco.env_config import PERMUTATIONS
     from uav_mujoco.paths import VIDEOS
     from uav_mujoco.recording import CAMERAS
-    p = argparse.ArgumentParser(prog="record.py", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+
+    p = argparse.ArgumentParser(
+        prog="record.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument("--model", type=Path, help="an SB3 .zip saved by run_curriculum.py, or a policy folder")
     p.add_argument("--algo", choices=("ppo", "dqn", "ddpg"), help="the model's algorithm (default: inferred)")
-    p.add_argument("--policy", choices=BASELINE_CHOICES, default="astar",
-                   help="baseline used when no --model is given")
-    p.add_argument("--compare", metavar="POLICY",
-                   help="a second policy (a baseline name or a model path) side by side on the same seeds")
+    p.add_argument("--policy", choices=BASELINE_CHOICES, default="astar", help="baseline used when no --model is given")
+    p.add_argument(
+        "--compare",
+        metavar="POLICY",
+        help="a second policy (a baseline name or a model path) side by side on the same seeds",
+    )
     p.add_argument("--permutation", choices=sorted(PERMUTATIONS), default="perm4")
     p.add_argument("--episodes", type=int, default=2)
     p.add_argument("--seed", type=int, default=1_000_000, help="episode seeds are seed + i")
     p.add_argument("--camera", choices=sorted(CAMERAS), default="chase")
     p.add_argument("--width", type=int, default=640)
     p.add_argument("--height", type=int, default=480)
-    p.add_argument("--fps", type=float, default=25.0,
-                   help="frames per simulated second (real time); 0: one frame per env step")
+    p.add_argument(
+        "--fps", type=float, default=25.0, help="frames per simulated second (real time); 0: one frame per env step"
+    )
     p.add_argument("--no-caption", action="store_true", help="no text band (policy, step, distance, outcome)")
     p.add_argument("--grid", action="store_true", help="write the episodes as one grid video")
     p.add_argument("--astar-overlay", action="store_true", help="draw the A* path")
@@ -58,6 +64,7 @@ def _policy(p: argparse.ArgumentParser, source: str | Path, algorithm: str | Non
     from uav_mujoco.agents.loading import load_model
     from uav_mujoco.baselines import make_baseline
     from uav_mujoco.nav_env import make_env
+
     if str(source) in BASELINE_CHOICES:
         env = make_env(permutation)
         policy = make_baseline(str(source), env, seed=seed)
@@ -75,8 +82,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.model is not None and not args.model.exists():
         p.error(f"--model {args.model} does not exist")
     if args.compare is not None and args.compare not in BASELINE_CHOICES and not Path(args.compare).exists():
-        p.error(f"--compare={args.compare!r} is invalid: give a baseline ({', '.join(BASELINE_CHOICES)}) "
-                f"or an existing model path")
+        p.error(
+            f"--compare={args.compare!r} is invalid: give a baseline ({', '.join(BASELINE_CHOICES)}) "
+            f"or an existing model path"
+        )
     if args.episodes < 1:
         p.error(f"--episodes={args.episodes} is invalid: must be >= 1")
     if not (16 <= args.width <= 4096 and 16 <= args.height <= 4096):
@@ -86,12 +95,14 @@ def main(argv: list[str] | None = None) -> int:
 
     from uav_mujoco.gl import RenderingUnavailable
     from uav_mujoco.policies import outcome
-    from uav_mujoco.recording import Overlays, RolloutRenderer, contact_sheet, play_episode, video_fps, write_video
+    from uav_mujoco.recording import Overlays, RolloutRenderer
     from uav_mujoco.video_layout import tile
+    from uav_mujoco.videos import contact_sheet, play_episode, video_fps, write_video
 
     fps = args.fps or None
-    overlays = Overlays(voxels=not args.no_voxels, astar=args.astar_overlay,
-                        voxel_style="wire" if args.wire_voxels else "translucent")
+    overlays = Overlays(
+        voxels=not args.no_voxels, astar=args.astar_overlay, voxel_style="wire" if args.wire_voxels else "translucent"
+    )
     sources = [(args.model, args.algo) if args.model is not None else (args.policy, None)]
     if args.compare is not None:
         sources.append((args.compare, None))
@@ -104,11 +115,15 @@ def main(argv: list[str] | None = None) -> int:
             with RolloutRenderer(env, args.width, args.height, args.camera, overlays) as renderer:
                 for i in range(args.episodes):
                     label = None if args.no_caption else f"{policy_name} | {args.permutation} | episode {i}"
-                    frames, info = play_episode(env, policy, renderer, args.seed + i, on_start, fps=fps,
-                                                label=label, hold=0.5)
+                    frames, info = play_episode(
+                        env, policy, renderer, args.seed + i, on_start, fps=fps, label=label, hold=0.5
+                    )
                     videos[j].append(frames)
-                    print(f"{policy_name} episode {i} (seed {args.seed + i}): {outcome(info)}, "
-                          f"{info['steps']} steps, {len(frames)} frames", flush=True)
+                    print(
+                        f"{policy_name} episode {i} (seed {args.seed + i}): {outcome(info)}, "
+                        f"{info['steps']} steps, {len(frames)} frames",
+                        flush=True,
+                    )
     except RenderingUnavailable as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

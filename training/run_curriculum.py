@@ -10,6 +10,7 @@
 Every run writes a folder (default runs/<time>) with the resolved config, the command line, checkpoints,
 the best and final model of each stage, eval.csv and plots; --resume continues it after an interruption.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -28,41 +29,81 @@ from uav_mujoco.agents.allocator import tune_malloc
 # the visited-voxel map channel, evaluated
 # every 4k steps on 20 held-out episodes. It is an ordinary command line: running it with any flag
 # instead starts from the flag defaults below, not from this list.
-DEFAULT_ARGS = ["--algo", "all", "--stages", "perm1,perm2", "--steps-per-stage", "16000", "--advance-threshold", "0.9",
-                "--eval-freq", "4000", "--eval-episodes", "20", "--set", 'map_channels=["occupancy","visited"]']
+DEFAULT_ARGS = [
+    "--algo",
+    "all",
+    "--stages",
+    "perm1,perm2",
+    "--steps-per-stage",
+    "16000",
+    "--advance-threshold",
+    "0.9",
+    "--eval-freq",
+    "4000",
+    "--eval-episodes",
+    "20",
+    "--set",
+    'map_channels=["occupancy","visited"]',
+]
 
 
 def parser() -> argparse.ArgumentParser:
     from uav_mujoco.agents.presets import ALGORITHMS
     from uav_mujoco.env_config import PERMUTATIONS
-    p = argparse.ArgumentParser(prog="run_curriculum.py", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+
+    p = argparse.ArgumentParser(
+        prog="run_curriculum.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument("--algo", default="ppo", help=f"one of {', '.join(ALGORITHMS)}, a comma list, or 'all'")
-    p.add_argument("--stages", default=",".join(n for n in PERMUTATIONS if n.startswith("perm")),
-                   help=f"comma list of permutations in order ({', '.join(PERMUTATIONS)})")
+    p.add_argument(
+        "--stages",
+        default=",".join(n for n in PERMUTATIONS if n.startswith("perm")),
+        help=f"comma list of permutations in order ({', '.join(PERMUTATIONS)})",
+    )
     p.add_argument("--steps-per-stage", type=int, default=100_000)
-    p.add_argument("--advance-threshold", type=float, default=None,
-                   help="leave a stage once evaluation success reaches this rate (0-1)")
+    p.add_argument(
+        "--advance-threshold",
+        type=float,
+        default=None,
+        help="leave a stage once evaluation success reaches this rate (0-1)",
+    )
     p.add_argument("--start-stage", type=int, default=1, help="1-based stage to start from, from scratch")
     p.add_argument("--freeze-extractor", action="store_true", help="freeze the Conv3d extractor after stage 1")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--n-envs", type=int, default=None, help="parallel envs (default: the preset's)")
-    p.add_argument("--vec", choices=("dummy", "subproc"), default="dummy",
-                   help="DummyVecEnv or SubprocVecEnv for the parallel envs")
+    p.add_argument(
+        "--vec",
+        choices=("dummy", "subproc"),
+        default="dummy",
+        help="DummyVecEnv or SubprocVecEnv for the parallel envs",
+    )
     p.add_argument("--eval-freq", type=int, default=5_000, help="env steps between evaluations")
     p.add_argument("--eval-episodes", type=int, default=20)
-    p.add_argument("--preset", choices=("paper", "tuned"), default="tuned",
-                   help="hyperparameter presets: 'paper' (Table II exactly) or 'tuned' (what learns here; "
-                        "each uav_mujoco/agents/presets/<algo>_tuned.toml lists its changes)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a preset value, e.g. hyperparameters.gamma=0.99 or dqn.n_envs=2")
+    p.add_argument(
+        "--preset",
+        choices=("paper", "tuned"),
+        default="tuned",
+        help="hyperparameter presets: 'paper' (Table II exactly) or 'tuned' (what learns here; "
+        "each uav_mujoco/agents/presets/<algo>_tuned.toml lists its changes)",
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a preset value, e.g. hyperparameters.gamma=0.99 or dqn.n_envs=2",
+    )
     p.add_argument("--config", type=Path, help="TOML file of overrides ([ppo], [dqn], [ddpg] or top level)")
     p.add_argument("--run-dir", type=Path, default=None)
     p.add_argument("--resume", type=Path, default=None, help="continue the run in this folder")
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--no-video", action="store_true")
-    p.add_argument("--torch-threads", type=int, default=None,
-                   help="torch CPU threads (default: 2, or the cores if fewer); 1 when another job is busy")
+    p.add_argument(
+        "--torch-threads",
+        type=int,
+        default=None,
+        help="torch CPU threads (default: 2, or the cores if fewer); 1 when another job is busy",
+    )
     return p
 
 
@@ -92,23 +133,43 @@ def build_config(args: argparse.Namespace, p: argparse.ArgumentParser):
             else:
                 _deep_update(changes_all, change)
         presets = resolve_presets(algorithms, changes_all, changes_by_algo, args.preset)
-        return RunConfig(algorithms=tuple(algorithms), stages=tuple(s.strip() for s in args.stages.split(",")),
-                         steps_per_stage=args.steps_per_stage, advance_threshold=args.advance_threshold,
-                         start_stage=args.start_stage, freeze_extractor=args.freeze_extractor, seed=args.seed,
-                         n_envs=args.n_envs, vec=args.vec, eval_freq=args.eval_freq,
-                         eval_episodes=args.eval_episodes,
-                         presets=presets, record_video=not args.no_video)
+        return RunConfig(
+            algorithms=tuple(algorithms),
+            stages=tuple(s.strip() for s in args.stages.split(",")),
+            steps_per_stage=args.steps_per_stage,
+            advance_threshold=args.advance_threshold,
+            start_stage=args.start_stage,
+            freeze_extractor=args.freeze_extractor,
+            seed=args.seed,
+            n_envs=args.n_envs,
+            vec=args.vec,
+            eval_freq=args.eval_freq,
+            eval_episodes=args.eval_episodes,
+            presets=presets,
+            record_video=not args.no_video,
+        )
     except (ConfigError, tomllib.TOMLDecodeError) as error:
         p.error(str(error))
 
 
 RESUMABLE_FLAGS = ("--resume", "--no-progress", "--no-video", "--torch-threads")
 """Flags that may be given with --resume; every other flag must match the stored run or is refused."""
-FIELD_OF_FLAG = {"--algo": "algorithms", "--stages": "stages", "--steps-per-stage": "steps_per_stage",
-                 "--advance-threshold": "advance_threshold", "--start-stage": "start_stage",
-                 "--freeze-extractor": "freeze_extractor", "--seed": "seed", "--n-envs": "n_envs", "--vec": "vec",
-                 "--eval-freq": "eval_freq", "--eval-episodes": "eval_episodes",
-                 "--preset": "presets", "--set": "presets", "--config": "presets"}
+FIELD_OF_FLAG = {
+    "--algo": "algorithms",
+    "--stages": "stages",
+    "--steps-per-stage": "steps_per_stage",
+    "--advance-threshold": "advance_threshold",
+    "--start-stage": "start_stage",
+    "--freeze-extractor": "freeze_extractor",
+    "--seed": "seed",
+    "--n-envs": "n_envs",
+    "--vec": "vec",
+    "--eval-freq": "eval_freq",
+    "--eval-episodes": "eval_episodes",
+    "--preset": "presets",
+    "--set": "presets",
+    "--config": "presets",
+}
 
 
 def given_flags(argv: list[str]) -> list[str]:
@@ -141,8 +202,10 @@ def resume_config(args: argparse.Namespace, argv: list[str], p: argparse.Argumen
             elif field == "presets" and any(wanted.preset(a) != stored.preset(a) for a in stored.algorithms):
                 conflicts.append(f"{flag} (changes the stored presets; see {config_file})")
         if conflicts:
-            p.error(f"--resume {run_dir} continues the run as stored; these flags contradict it: "
-                    f"{', '.join(conflicts)}. Flags allowed with --resume: {', '.join(RESUMABLE_FLAGS[1:])}")
+            p.error(
+                f"--resume {run_dir} continues the run as stored; these flags contradict it: "
+                f"{', '.join(conflicts)}. Flags allowed with --resume: {', '.join(RESUMABLE_FLAGS[1:])}"
+            )
     return stored, run_dir
 
 
@@ -167,8 +230,10 @@ def new_run_dir(requested: Path | None, p: argparse.ArgumentParser) -> Path:
             requested.mkdir(parents=True, exist_ok=False)
         except FileExistsError:
             if any(requested.iterdir()):
-                p.error(f"--run-dir {requested} exists and is not empty: continue it with --resume {requested} "
-                        f"or choose a new folder")
+                p.error(
+                    f"--run-dir {requested} exists and is not empty: continue it with --resume {requested} "
+                    f"or choose a new folder"
+                )
         return requested
     base = Path("runs") / dt.datetime.now().strftime("%Y%m%d-%H%M%S")
     base.parent.mkdir(parents=True, exist_ok=True)
@@ -200,6 +265,7 @@ def main(argv: list[str] | None = None) -> int:
     # OpenMP threads that spin while waiting made one update 20x slower next to any other busy process
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     import torch
+
     torch.set_num_threads(args.torch_threads or min(2, os.cpu_count() or 1))
     from uav_mujoco.agents.curriculum import run_curriculum
     from uav_mujoco.agents.run_state import RunFolderError
@@ -207,8 +273,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.resume is not None:
         config, run_dir = resume_config(args, argv, p)
         if run_is_complete(config, run_dir):
-            print(f"run {run_dir} is complete: every stage of {', '.join(config.algorithms)} has finished; "
-                  f"nothing to do (its results are in {run_dir}/summary.json)", flush=True)
+            print(
+                f"run {run_dir} is complete: every stage of {', '.join(config.algorithms)} has finished; "
+                f"nothing to do (its results are in {run_dir}/summary.json)",
+                flush=True,
+            )
             return 0
     else:
         config = build_config(args, p)
@@ -220,8 +289,12 @@ def main(argv: list[str] | None = None) -> int:
     except RunFolderError as error:
         p.error(str(error))
     from uav_mujoco.agents.reporting import results_table
-    print(f"\nfinal evaluation of each stage ({config.eval_episodes} held-out episodes; "
-          f"results in {run_dir}):\n{results_table(results)}", flush=True)
+
+    print(
+        f"\nfinal evaluation of each stage ({config.eval_episodes} held-out episodes; "
+        f"results in {run_dir}):\n{results_table(results)}",
+        flush=True,
+    )
     return 0
 
 

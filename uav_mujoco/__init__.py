@@ -4,6 +4,7 @@ Importing the package registers the Gymnasium ids ``uav_mujoco/Perm1-v0`` ... ``
 (the paper's Table III permutations) and ``uav_mujoco/Complex-v0`` (Phase 3: floating obstacles and
 tunnels).
 """
+
 from __future__ import annotations
 
 from . import gl
@@ -30,15 +31,31 @@ ENV_IDS = {name: f"uav_mujoco/{name.capitalize()}-v0" for name in PERMUTATIONS}
 def _register() -> None:
     for name, env_id in ENV_IDS.items():
         if env_id not in gym.registry:
-            gym.register(id=env_id, entry_point="uav_mujoco.nav_env:UavNavEnv",
-                         kwargs={"permutation": name},
-                         max_episode_steps=PERMUTATIONS[name].max_episode_steps)
+            gym.register(
+                id=env_id,
+                entry_point="uav_mujoco.nav_env:UavNavEnv",
+                kwargs={"permutation": name},
+                max_episode_steps=PERMUTATIONS[name].max_episode_steps,
+            )
 
 
 _register()
 
 __all__ = [
-    "ENV_IDS", "PERMUTATIONS", "ConfigError", "EnvConfig", "LayoutError", "MapConfig", "Permutation",
-    "REWARD_PRESETS", "RewardConfig", "Scene", "SceneConfig", "UavConfig", "UavNavEnv", "VoxelSensor",
-    "build_scene", "permutation_config",
+    "ENV_IDS",
+    "PERMUTATIONS",
+    "ConfigError",
+    "EnvConfig",
+    "LayoutError",
+    "MapConfig",
+    "Permutation",
+    "REWARD_PRESETS",
+    "RewardConfig",
+    "Scene",
+    "SceneConfig",
+    "UavConfig",
+    "UavNavEnv",
+    "VoxelSensor",
+    "build_scene",
+    "permutation_config",
 ]

@@ -12,6 +12,7 @@ normalised command, also the unit of the step-cost reward term) and the controll
 ``begin(command, position, velocity, times)`` / ``control(k, position)`` that the env calls per substep
 (``times`` are the ends of the step's substeps, in seconds from its start; ``k`` indexes them).
 """
+
 from __future__ import annotations
 
 import itertools
@@ -55,8 +56,11 @@ def continuous_vector(action) -> np.ndarray:
     """``action`` as 3 finite float64 values; ValueError for strings, bools, None, NaN or another size."""
     allowed = "the continuous mode takes 3 numbers (vx, vy, vz), finite, in [-1, 1]"
     arr = np.asarray(action) if not isinstance(action, (str, bytes)) else None
-    if arr is None or arr.dtype == np.bool_ or not (np.issubdtype(arr.dtype, np.integer)
-                                                    or np.issubdtype(arr.dtype, np.floating)):
+    if (
+        arr is None
+        or arr.dtype == np.bool_
+        or not (np.issubdtype(arr.dtype, np.integer) or np.issubdtype(arr.dtype, np.floating))
+    ):
         raise ValueError(f"action={action!r} is invalid: {allowed}")
     arr = arr.astype(np.float64).ravel()
     if arr.shape != (3,):

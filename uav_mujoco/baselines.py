@@ -4,6 +4,7 @@ map, greedy flight at the goal, and random actions.
 Each is built by ``make_baseline(name, env)`` and called as ``policy(obs) -> action``; ``reset()`` is
 called after every ``env.reset``. All but ``astar`` see only the observation, as an agent does.
 """
+
 from __future__ import annotations
 
 import numpy as np

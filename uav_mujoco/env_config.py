@@ -1,4 +1,5 @@
 """Frozen configuration of the navigation environment and the paper's Table III permutations."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
@@ -78,31 +79,50 @@ class EnvConfig:
             check_positive(owner, "control_period", self.control_period)
             if self.control_period > MAX_CONTROL_PERIOD:
                 fail(owner, "control_period", self.control_period, f"must be <= {MAX_CONTROL_PERIOD:g} s")
-        if isinstance(self.move_share, bool) or not isinstance(self.move_share, (int, float)) \
-                or not 0.0 < self.move_share <= 1.0:
+        if (
+            isinstance(self.move_share, bool)
+            or not isinstance(self.move_share, (int, float))
+            or not 0.0 < self.move_share <= 1.0
+        ):
             fail(owner, "move_share", self.move_share, "must be a number in (0, 1]")
         if self.command_speed is not None:
             check_positive(owner, "command_speed", self.command_speed)
             if self.command_speed > self.scene.uav.max_speed:
-                fail(owner, "command_speed", self.command_speed,
-                     f"must be <= the UAV's max_speed={self.scene.uav.max_speed:g} m/s (its actuators' range)")
+                fail(
+                    owner,
+                    "command_speed",
+                    self.command_speed,
+                    f"must be <= the UAV's max_speed={self.scene.uav.max_speed:g} m/s (its actuators' range)",
+                )
         for name in ("observe_velocity", "observe_offset"):
             if not isinstance(getattr(self, name), bool):
                 fail(owner, name, getattr(self, name), "must be True or False")
         substeps = self.period / self.scene.timestep
         if abs(substeps - round(substeps)) > 1e-6 or round(substeps) < 1:
-            fail(owner, "control_period", self.control_period,
-                 f"must be a whole multiple of SceneConfig.timestep={self.scene.timestep:g} s "
-                 f"(None takes {DEFAULT_PERIODS[self.action_mode]:g} s for the {self.action_mode} mode)")
+            fail(
+                owner,
+                "control_period",
+                self.control_period,
+                f"must be a whole multiple of SceneConfig.timestep={self.scene.timestep:g} s "
+                f"(None takes {DEFAULT_PERIODS[self.action_mode]:g} s for the {self.action_mode} mode)",
+            )
         if round(substeps) > MAX_SUBSTEPS:
-            fail(owner, "control_period", self.control_period,
-                 f"needs {round(substeps)} physics steps of {self.scene.timestep:g} s; at most {MAX_SUBSTEPS} "
-                 f"are allowed per env step: raise SceneConfig.timestep or shorten the period")
+            fail(
+                owner,
+                "control_period",
+                self.control_period,
+                f"needs {round(substeps)} physics steps of {self.scene.timestep:g} s; at most {MAX_SUBSTEPS} "
+                f"are allowed per env step: raise SceneConfig.timestep or shorten the period",
+            )
         sx, sy, sz = self.scene.arena_size
-        reach = (sx ** 2 + sy ** 2 + sz ** 2) ** 0.5 - 2 * (self.spawn_clearance + self.scene.voxel_size)
+        reach = (sx**2 + sy**2 + sz**2) ** 0.5 - 2 * (self.spawn_clearance + self.scene.voxel_size)
         if self.target_distance > reach:
-            fail(owner, "target_distance", self.target_distance,
-                 f"must be <= {reach:.2f} m to fit in a {sx:g} x {sy:g} x {sz:g} m arena with the spawn clearance")
+            fail(
+                owner,
+                "target_distance",
+                self.target_distance,
+                f"must be <= {reach:.2f} m to fit in a {sx:g} x {sy:g} x {sz:g} m arena with the spawn clearance",
+            )
         if self.goal_epsilon >= self.target_distance:
             fail(owner, "goal_epsilon", self.goal_epsilon, "must be smaller than target_distance")
         check_int_range(owner, "max_episode_steps", self.max_episode_steps, 1)
@@ -173,9 +193,14 @@ def permutation_config(name: str, preset: str | None = None, **overrides) -> Env
         reward = RewardConfig.preset(reward)
     unknown = set(overrides) - set(EnvConfig.__dataclass_fields__)
     if unknown:
-        fail("permutation_config", "overrides", sorted(unknown),
-             f"unknown EnvConfig fields; valid are {sorted(EnvConfig.__dataclass_fields__)}")
-    base = dict(scene=scene, reward=reward, target_distance=perm.target_distance,
-                max_episode_steps=perm.max_episode_steps)
+        fail(
+            "permutation_config",
+            "overrides",
+            sorted(unknown),
+            f"unknown EnvConfig fields; valid are {sorted(EnvConfig.__dataclass_fields__)}",
+        )
+    base = dict(
+        scene=scene, reward=reward, target_distance=perm.target_distance, max_episode_steps=perm.max_episode_steps
+    )
     base.update(overrides)
     return EnvConfig(**base)

@@ -1,4 +1,5 @@
 """Errors raised where bad input enters the package."""
+
 from __future__ import annotations
 
 import math

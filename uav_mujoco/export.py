@@ -8,6 +8,7 @@
 Each folder holds ``<name>.xml`` and ``meshes/``; the XML finds its meshes relative to itself, so it loads
 with ``mujoco.MjModel.from_xml_path`` from any working directory.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -116,14 +117,18 @@ def export_assets(root: str | Path = ASSETS) -> list[Path]:
     written = [write_spec(uav_spec(), root / "uav", "uav"), write_spec(mover_spec(), root / "mover", "mover")]
     for index, name in enumerate(n for n in PERMUTATIONS if n.startswith("perm")):
         cfg = permutation_config(name)
-        written.append(write_spec(scene_spec(cfg.scene, seed=index, target_distance=cfg.target_distance),
-                                  root / "scenes" / name, "scene"))
+        written.append(
+            write_spec(
+                scene_spec(cfg.scene, seed=index, target_distance=cfg.target_distance), root / "scenes" / name, "scene"
+            )
+        )
     return written
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m uav_mujoco.export", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog="python -m uav_mujoco.export", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     what = p.add_mutually_exclusive_group(required=True)
     what.add_argument("--permutation", choices=sorted(PERMUTATIONS), help="a Table III permutation")
     what.add_argument("--kind", choices=SCENE_KINDS, help="a scene kind")
@@ -149,8 +154,8 @@ def main(argv: list[str] | None = None) -> int:
         elif args.mover:
             written = [write_spec(mover_spec(), args.out, "mover")]
         elif args.permutation:
-            cfg = permutation_config(args.permutation)
-            written = [write_spec(scene_spec(cfg.scene, args.seed, cfg.target_distance), args.out, "scene")]
+            env_cfg = permutation_config(args.permutation)
+            written = [write_spec(scene_spec(env_cfg.scene, args.seed, env_cfg.target_distance), args.out, "scene")]
         else:
             if args.movers < 0:
                 parser.error(f"--movers={args.movers} is invalid: must be >= 0")

@@ -6,6 +6,7 @@ cannot be imported with the chosen backend (an invalid value, or a GL library th
 imports mujoco with rendering disabled instead, so that simulation and training still work, and
 remembers why: ``make_renderer`` then raises RenderingUnavailable naming the backends that work.
 """
+
 from __future__ import annotations
 
 import os
@@ -32,9 +33,13 @@ def prepare() -> None:
             del sys.modules[name]
         os.environ["MUJOCO_GL"] = "disable"
         import mujoco  # noqa: F401
+
         _failure = (requested, error)
-        warnings.warn(_message(requested, error) + " Simulation and training work; rendering is off.",
-                      RuntimeWarning, stacklevel=3)
+        warnings.warn(
+            _message(requested, error) + " Simulation and training work; rendering is off.",
+            RuntimeWarning,
+            stacklevel=3,
+        )
 
 
 def backend() -> str:
@@ -67,7 +72,9 @@ def fast_render_flags(scene) -> None:
 
 
 def _message(requested: str, error: BaseException) -> str:
-    return (f"offscreen rendering is unavailable with MUJOCO_GL={requested!r} ({type(error).__name__}: {error}). "
-            f"Choices that work without a display: MUJOCO_GL=egl (no GPU needed, through Mesa: Debian packages "
-            "libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1) or MUJOCO_GL=osmesa (apt-get install libosmesa6); "
-            "set it before Python starts.")
+    return (
+        f"offscreen rendering is unavailable with MUJOCO_GL={requested!r} ({type(error).__name__}: {error}). "
+        f"Choices that work without a display: MUJOCO_GL=egl (no GPU needed, through Mesa: Debian packages "
+        "libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1) or MUJOCO_GL=osmesa (apt-get install libosmesa6); "
+        "set it before Python starts."
+    )

@@ -1,4 +1,5 @@
 """A world-aligned voxel lattice: index <-> position conversions shared by scene, sensor and planner."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -18,7 +19,8 @@ class VoxelGrid:
     def covering(cls, lo, hi, voxel: float) -> "VoxelGrid":
         lo = np.asarray(lo, dtype=float)
         shape = np.ceil((np.asarray(hi, dtype=float) - lo) / voxel - 1e-9).astype(int)
-        return cls(tuple(float(v) for v in lo), tuple(int(v) for v in shape), float(voxel))
+        (x, y, z), (nx, ny, nz) = (float(v) for v in lo), (int(v) for v in shape)
+        return cls((x, y, z), (nx, ny, nz), float(voxel))
 
     @property
     def lo(self) -> np.ndarray:

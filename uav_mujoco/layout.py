@@ -4,6 +4,7 @@ Placement is rejection sampling on bounding boxes: every obstacle keeps a cleara
 boundary and from the others, so routes exist between them; the scene builder then checks on the
 voxel grid that the free volume is connected.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
@@ -63,7 +64,7 @@ class _Placer:
         inside = np.all(lo[..., :2] >= self.lo, axis=(1, 2)) & np.all(hi[..., :2] <= self.hi, axis=(1, 2))
         if len(self._lo):
             clash = (lo[:, :, None, :] < self._hi + GAP) & (self._lo < hi[:, :, None, :] + GAP)
-            inside &= ~clash.all(axis=3).any(axis=(1, 2))
+            inside &= ~np.any(clash.all(axis=3), axis=(1, 2))
         hits = np.flatnonzero(inside)
         return int(hits[0]) if len(hits) else None
 
@@ -81,8 +82,10 @@ class _Placer:
                 self.placed.extend(replace(p, pos=(p.pos[0] + dx, p.pos[1] + dy, p.pos[2])) for p in parts)
                 self._lo, self._hi = np.vstack([self._lo, lo[chosen]]), np.vstack([self._hi, hi[chosen]])
                 return
-        raise LayoutError(f"could not place element {index + 1} of SceneConfig.{field}="
-                          f"{self.config.active_count(field)} after {TRIES} tries: lower {field} or the obstacle sizes")
+        raise LayoutError(
+            f"could not place element {index + 1} of SceneConfig.{field}="
+            f"{self.config.active_count(field)} after {TRIES} tries: lower {field} or the obstacle sizes"
+        )
 
     def uniform(self, pair) -> float:
         return float(self.rng.uniform(*pair))
@@ -110,8 +113,11 @@ def generate_layout(config: SceneConfig, rng: np.random.Generator) -> list[Primi
         a, b, c = (placer.uniform(config.floating_size_range) for _ in range(3))
         x, y = 0.0, 0.0
         z = float(rng.uniform(1.0 + c / 2, height - 1.0 - c / 2))
-        return [Primitive(f"floating_{i}", "floating", "box", (x, y, z), (a / 2, b / 2, c / 2),
-                          float(rng.uniform(0, np.pi)))]
+        return [
+            Primitive(
+                f"floating_{i}", "floating", "box", (x, y, z), (a / 2, b / 2, c / 2), float(rng.uniform(0, np.pi))
+            )
+        ]
 
     def tunnel(i: int) -> list[Primitive]:
         length = placer.uniform(config.tunnel_length_range)

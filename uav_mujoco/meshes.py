@@ -1,4 +1,5 @@
 """Quadrotor-looking visual meshes built with trimesh: a body, four arms and four rotor discs."""
+
 from __future__ import annotations
 
 import functools
@@ -29,10 +30,12 @@ def quadrotor_mesh(span: float = 0.34, body_height: float = 0.05) -> trimesh.Tri
         rotor = trimesh.creation.cylinder(radius=rotor_radius, height=0.1 * body_height, sections=24)
         rotor.apply_translation(direction * arm + [0, 0, 0.8 * body_height])
         parts.append(rotor)
-    return trimesh.util.concatenate(parts)
+    return trimesh.util.concatenate(parts)  # type: ignore[return-value]  # a Trimesh for Trimesh parts
 
 
 @functools.lru_cache(maxsize=8)
 def quadrotor_stl(span: float = 0.34) -> bytes:
     """Binary STL bytes of :func:`quadrotor_mesh` (cached: every scene shares them)."""
-    return bytes(quadrotor_mesh(span).export(file_type="stl"))
+    data = quadrotor_mesh(span).export(file_type="stl")
+    assert isinstance(data, bytes)  # binary STL
+    return data

@@ -6,6 +6,7 @@ radius), so whatever the model, it never passes through a static obstacle:
 - ``orbit``: a horizontal circle inscribed in the region, at constant speed;
 - ``waypoints``: straight flight to random points of the region, a new one drawn on arrival.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -5,6 +5,7 @@ rest (velocity 0, acceleration 0) after ``duration`` seconds; past the end it ho
 the peak acceleration is 5.77 d / T^2 (d the distance per axis): a 0.5 m voxel in 0.32 s needs
 28 m/s^2, inside the UAV's default force limit of 30 m/s^2 (3 g).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -20,9 +21,9 @@ class MoveTrajectory:
         T = float(duration)
         # x(t) = p0 + v0 t + c3 t^3 + c4 t^4 + c5 t^5 with x(T) = p1, x'(T) = 0, x''(T) = 0
         d = p1 - p0 - v0 * T
-        self._c3 = (10 * d + 4 * v0 * T) / T ** 3
-        self._c4 = (-15 * d - 7 * v0 * T) / T ** 4
-        self._c5 = (6 * d + 3 * v0 * T) / T ** 5
+        self._c3 = (10 * d + 4 * v0 * T) / T**3
+        self._c4 = (-15 * d - 7 * v0 * T) / T**4
+        self._c5 = (6 * d + 3 * v0 * T) / T**5
         self._p0, self._v0, self._p1, self.duration = p0, v0, p1, T
 
     def at(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -30,7 +31,7 @@ class MoveTrajectory:
         scalar = np.ndim(t) == 0
         t = np.clip(np.atleast_1d(np.asarray(t, dtype=np.float64)), 0.0, self.duration)[:, None]
         c3, c4, c5 = self._c3, self._c4, self._c5
-        pos = self._p0 + self._v0 * t + c3 * t ** 3 + c4 * t ** 4 + c5 * t ** 5
-        vel = self._v0 + 3 * c3 * t ** 2 + 4 * c4 * t ** 3 + 5 * c5 * t ** 4
-        acc = 6 * c3 * t + 12 * c4 * t ** 2 + 20 * c5 * t ** 3
+        pos = self._p0 + self._v0 * t + c3 * t**3 + c4 * t**4 + c5 * t**5
+        vel = self._v0 + 3 * c3 * t**2 + 4 * c4 * t**3 + 5 * c5 * t**4
+        acc = 6 * c3 * t + 12 * c4 * t**2 + 20 * c5 * t**3
         return (pos[0], vel[0], acc[0]) if scalar else (pos, vel, acc)

@@ -1,4 +1,5 @@
 """The Gymnasium navigation env: a thin shell wiring scene, UAV body, voxel sensor and reward terms."""
+
 from __future__ import annotations
 
 from dataclasses import replace
@@ -31,8 +32,14 @@ class UavNavEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
 
-    def __init__(self, config: EnvConfig | None = None, render_mode: str | None = None,
-                 permutation: str | None = None, preset: str | None = None, **overrides: Any):
+    def __init__(
+        self,
+        config: EnvConfig | None = None,
+        render_mode: str | None = None,
+        permutation: str | None = None,
+        preset: str | None = None,
+        **overrides: Any,
+    ):
         if config is not None and (permutation is not None or preset is not None):
             raise ValueError("give either config or permutation/preset, not both")
         if config is None:
@@ -40,8 +47,10 @@ class UavNavEnv(gym.Env):
         elif overrides:
             unknown = set(overrides) - set(EnvConfig.__dataclass_fields__)
             if unknown:
-                raise ConfigError(f"UavNavEnv overrides {sorted(unknown)} are invalid: valid EnvConfig fields are "
-                                  f"{sorted(EnvConfig.__dataclass_fields__)}")
+                raise ConfigError(
+                    f"UavNavEnv overrides {sorted(unknown)} are invalid: valid EnvConfig fields are "
+                    f"{sorted(EnvConfig.__dataclass_fields__)}"
+                )
             if isinstance(overrides.get("reward"), str):
                 overrides["reward"] = RewardConfig.preset(overrides["reward"])
             config = replace(config, **overrides)
@@ -53,7 +62,7 @@ class UavNavEnv(gym.Env):
         self.action_space = action_space(config.action_mode)
         n = config.map.size
         bound = float(np.linalg.norm(config.scene.arena_size))
-        spaces = {
+        spaces: dict[str, gym.Space] = {
             "map": gym.spaces.Box(0, 1, shape=(len(config.map.channels), n, n, n), dtype=np.uint8),
             "goal": gym.spaces.Box(-bound, bound, shape=(3,), dtype=np.float32),
         }
@@ -63,11 +72,12 @@ class UavNavEnv(gym.Env):
         if config.observe_offset:
             spaces["offset"] = gym.spaces.Box(-0.5, 0.5, shape=(3,), dtype=np.float32)
         self.observation_space = gym.spaces.Dict(spaces)
-        self.scene: Scene | None = None
-        self.data: mujoco.MjData | None = None
-        self.sensor: VoxelSensor | None = None
-        self.episode: Episode | None = None
-        self.mode: ActionMode | None = None
+        # None until the first reset() builds them (step and render check ``episode`` first)
+        self.scene: Scene = None  # type: ignore[assignment]
+        self.data: mujoco.MjData = None  # mujoco has no type information: any value type-checks
+        self.sensor: VoxelSensor = None  # type: ignore[assignment]
+        self.episode: Episode = None  # type: ignore[assignment]
+        self.mode: ActionMode = None  # type: ignore[assignment]
         self._renderer: mujoco.Renderer | None = None
         self._render_model: mujoco.MjModel | None = None
         self._planner: GridPlanner | None = None
@@ -87,10 +97,17 @@ class UavNavEnv(gym.Env):
         scene = self.scene
         self.sensor.reset()
         movers_start = scene.movers.reset()
-        self.episode = sample_episode(scene, self.np_random, cfg.target_distance, cfg.distance_tolerance,
-                                      cfg.spawn_clearance, avoid=movers_start, avoid_radius=cfg.mover_clearance,
-                                      goal_avoid_radius=cfg.scene.mover_radius + cfg.scene.uav.collision_radius + 0.1,
-                                      planner=self._planner)
+        self.episode = sample_episode(
+            scene,
+            self.np_random,
+            cfg.target_distance,
+            cfg.distance_tolerance,
+            cfg.spawn_clearance,
+            avoid=movers_start,
+            avoid_radius=cfg.mover_clearance,
+            goal_avoid_radius=cfg.scene.mover_radius + cfg.scene.uav.collision_radius + 0.1,
+            planner=self._planner,
+        )
         data = self.data
         mujoco.mj_resetData(scene.model, data)
         data.qpos[scene.uav_qpos] = self.episode.start
@@ -150,8 +167,9 @@ class UavNavEnv(gym.Env):
         if self.episode is None:
             raise RuntimeError("step() called before reset(): call env.reset() first")
         if self._ended:
-            raise RuntimeError("step() called after the episode terminated (success or collision): "
-                               "call env.reset() first")
+            raise RuntimeError(
+                "step() called after the episode terminated (success or collision): call env.reset() first"
+            )
         mode, scene, data, cfg = self.mode, self.scene, self.data, self.config
         command = mode.command(action)
         start = self.position
@@ -190,7 +208,7 @@ class UavNavEnv(gym.Env):
 
     def _collision_kind(self) -> str:
         scene, data = self.scene, self.data
-        pairs = data.contact.geom[:data.ncon]
+        pairs = data.contact.geom[: data.ncon]
         others = np.where(pairs[:, 0] == scene.uav_geom, pairs[:, 1], pairs[:, 0])
         touching = (pairs == scene.uav_geom).any(axis=1)
         if not touching.any():

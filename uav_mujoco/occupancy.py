@@ -13,6 +13,7 @@ For boxes, spheres and cylinders, the same vertical rays are intersected in nump
 lines of the geom (the slab and quadric tests ``mju_rayGeom`` performs; ``tests/test_occupancy.py``
 checks the two paths agree); every other geom type goes through MuJoCo's ray functions one line at a time.
 """
+
 from __future__ import annotations
 
 import mujoco
@@ -37,9 +38,15 @@ def _ray_function(model: mujoco.MjModel, data: mujoco.MjData, geom_id: int):
     return lambda pnt, vec: mujoco.mju_rayGeom(pos, mat, size, pnt, vec, geom_type)
 
 
-def voxelise(model: mujoco.MjModel, data: mujoco.MjData, geom_ids, grid: VoxelGrid,
-             lines_per_voxel: int = 2, bounds: tuple[np.ndarray, np.ndarray] | None = None,
-             mujoco_rays: bool = False) -> np.ndarray:
+def voxelise(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    geom_ids,
+    grid: VoxelGrid,
+    lines_per_voxel: int = 2,
+    bounds: tuple[np.ndarray, np.ndarray] | None = None,
+    mujoco_rays: bool = False,
+) -> np.ndarray:
     """Indices (n, 3) of the lattice voxels the geoms occupy (may repeat), within ``bounds`` (default: grid).
 
     Indices are in ``grid``'s frame and may lie outside ``grid.shape`` when ``bounds`` reach beyond it.
@@ -58,19 +65,22 @@ def voxelise(model: mujoco.MjModel, data: mujoco.MjData, geom_ids, grid: VoxelGr
     columns = []
     for geom_type in np.unique(types[keep]).tolist():
         chosen = np.flatnonzero(keep & (types == geom_type))
-        gx, gy, owner = _lattice_lines(lo_c[chosen], hi_c[chosen], 0.5 * (lo[chosen] + hi[chosen]),
-                                       grid.origin, spacing)
+        gx, gy, owner = _lattice_lines(
+            lo_c[chosen], hi_c[chosen], 0.5 * (lo[chosen] + hi[chosen]), grid.origin, spacing
+        )
         if geom_type in _VECTORISED and not mujoco_rays:
             g = ids[chosen][owner]
-            z_lo, z_hi = _VECTORISED[geom_type](gx, gy, data.geom_xpos[g], data.geom_xmat[g].reshape(-1, 3, 3),
-                                               model.geom_size[g])
+            z_lo, z_hi = _VECTORISED[geom_type](
+                gx, gy, data.geom_xpos[g], data.geom_xmat[g].reshape(-1, 3, 3), model.geom_size[g]
+            )
             columns.append((gx, gy, z_lo, z_hi))
             continue
         for n, c in enumerate(chosen.tolist()):
             mine = owner == n
             ray = _ray_function(model, data, int(ids[c]))
-            columns.append((gx[mine], gy[mine]) +
-                           _spans_by_mujoco(ray, gx[mine], gy[mine], lo[c, 2] - 0.05, hi[c, 2] + 0.05))
+            columns.append(
+                (gx[mine], gy[mine]) + _spans_by_mujoco(ray, gx[mine], gy[mine], lo[c, 2] - 0.05, hi[c, 2] + 0.05)
+            )
     if not columns:
         return _NO_CELLS
     gx, gy, z_lo, z_hi = (np.concatenate([c[n] for c in columns]) for n in range(4))
@@ -264,8 +274,9 @@ def sphere_voxels(centres: np.ndarray, radius: float, grid: VoxelGrid, lines_per
     return cells[hit]
 
 
-def rasterise(model: mujoco.MjModel, data: mujoco.MjData, geom_ids, grid: VoxelGrid,
-              lines_per_voxel: int = 2) -> np.ndarray:
+def rasterise(
+    model: mujoco.MjModel, data: mujoco.MjData, geom_ids, grid: VoxelGrid, lines_per_voxel: int = 2
+) -> np.ndarray:
     """Boolean occupancy (grid.shape) of the given geoms at their current poses."""
     occupied = np.zeros(grid.shape, dtype=bool)
     cells = voxelise(model, data, geom_ids, grid, lines_per_voxel)
@@ -279,7 +290,8 @@ def collision_geoms(model: mujoco.MjModel, exclude_body: int | None = None) -> t
 
     Static geoms belong to bodies welded to the world; dynamic ones to mocap bodies or jointed bodies.
     """
-    static, dynamic = [], []
+    static: list[int] = []
+    dynamic: list[int] = []
     excluded = set()
     if exclude_body is not None:
         excluded = {b for b in range(model.nbody) if _in_subtree(model, b, exclude_body)}

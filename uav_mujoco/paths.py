@@ -4,6 +4,7 @@ Everything lands under ``outputs/`` (git-ignored) unless the user names a folder
 README never changes a tracked file; the committed examples are regenerated on purpose by
 ``training/make_examples.py``.
 """
+
 from __future__ import annotations
 
 from pathlib import Path

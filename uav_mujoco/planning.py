@@ -5,6 +5,7 @@ box is free (no corner cutting), so a path between voxel centres keeps at least 
 occupied voxel. Step costs are 1, sqrt(2) and sqrt(3) voxels; the heuristic is the exact 3D octile
 distance, which is admissible and consistent, so the returned length is optimal on the grid.
 """
+
 from __future__ import annotations
 
 import heapq
@@ -170,6 +171,7 @@ class GridPlanner:
         out = []
         cur = goal
         while cur != -1:
-            out.append(tuple(int(v) for v in np.unravel_index(cur, self.shape)))
+            i, j, k = (int(v) for v in np.unravel_index(cur, self.shape))
+            out.append((i, j, k))
             cur = parent[cur]
         return out[::-1]

@@ -1,4 +1,5 @@
 """Scripted policies: an A*-path follower (the optimal-length reference flown by the env) and random."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -65,8 +66,10 @@ class AStarFollower:
                 self._next = min(int(matches[-1]) + 1, len(self._cells) - 1)
             step = np.clip(self._cells[self._next] - here, -1, 1)
             return direction_index(step)
-        while self._next < len(self._waypoints) - 1 and \
-                np.linalg.norm(self._waypoints[self._next] - position) < self.reach:
+        while (
+            self._next < len(self._waypoints) - 1
+            and np.linalg.norm(self._waypoints[self._next] - position) < self.reach
+        ):
             self._next += 1
         delta = self._waypoints[self._next] - position
         gain = 1.0 / (env.config.scene.uav.max_speed * env.config.period)

@@ -1,7 +1,8 @@
 """Offscreen preview of a scene as a PNG from the overview camera.
 
-    python -m uav_mujoco.preview --kind static --movers 4 --seed 0 --out outputs/previews/static.png
+python -m uav_mujoco.preview --kind static --movers 4 --seed 0 --out outputs/previews/static.png
 """
+
 from __future__ import annotations
 
 import argparse
@@ -22,8 +23,9 @@ from .scene_config import SCENE_KINDS, SceneConfig
 from .spawn import free_point_near
 
 
-def render_scene(scene: Scene, width: int = 960, height: int = 720, camera: str = "overview",
-                 uav_pos=None) -> np.ndarray:
+def render_scene(
+    scene: Scene, width: int = 960, height: int = 720, camera: str = "overview", uav_pos=None
+) -> np.ndarray:
     """An RGB frame of ``scene`` (movers at their start positions, the UAV at ``uav_pos``)."""
     model = scene.model
     data = mujoco.MjData(model)
@@ -46,8 +48,9 @@ def save_png(frame: np.ndarray, path: str | Path) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m uav_mujoco.preview", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog="python -m uav_mujoco.preview", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument("--kind", choices=SCENE_KINDS, default="static")
     p.add_argument("--movers", type=int, default=0)
     p.add_argument("--seed", type=int, default=0)

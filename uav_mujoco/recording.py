@@ -1,4 +1,4 @@
-"""Offscreen rendering of rollouts: cameras, overlays drawn into the scene, mp4/gif videos, contact sheets.
+"""Offscreen rendering of an env's state: cameras and overlays drawn into the scene (videos: ``videos``).
 
 Rendering is apart from ``env.step``: a ``RolloutRenderer`` reads an env's state after each step. The
 overlays are extra geoms added to the renderer's scene after ``update_scene``: the goal region (a
@@ -10,22 +10,15 @@ The chase camera keeps the UAV in view: a ray cast from the UAV back to the came
 when a static obstacle or an arena wall lies between them, and voxel boxes on the line of sight are left
 out (``uav_pixels`` measures what is seen).
 """
+
 from __future__ import annotations
 
-import io
-import math
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Callable, Iterable
 
-import imageio.v2 as imageio
 import mujoco
 import numpy as np
 
-from .atomic import atomic_path, write_bytes_atomic
-from .gl import RenderingUnavailable, fast_render_flags, make_renderer
-from .policies import fly_episode, outcome
-from .video_layout import caption
+from .gl import fast_render_flags, make_renderer
 
 CAMERAS = {"chase": "uav_chase", "overview": "overview", "fpv": "uav_fpv"}
 _STATIC_RGBA = np.array([0.35, 0.55, 0.95, 0.18], dtype=np.float32)
@@ -63,8 +56,9 @@ class Overlays:
 class RolloutRenderer:
     """Renders an env's current state with overlays; one per env, closed with ``close()`` or ``with``."""
 
-    def __init__(self, env, width: int = 640, height: int = 480, camera: str = "chase",
-                 overlays: Overlays = Overlays()):
+    def __init__(
+        self, env, width: int = 640, height: int = 480, camera: str = "chase", overlays: Overlays = Overlays()
+    ):
         if camera not in CAMERAS:
             raise ValueError(f"camera={camera!r} is invalid: must be one of {', '.join(CAMERAS)}")
         self.env = env.unwrapped
@@ -85,15 +79,15 @@ class RolloutRenderer:
         env = self.env
         if env.data is None:
             raise RuntimeError("render after env.reset(): the env has no state yet")
-        if self._renderer is None or self._model is not env.scene.model:
+        r = self._renderer
+        if r is None or self._model is not env.scene.model:
             self.close()
-            self._renderer = make_renderer(env.scene.model, self.height, self.width, max_geom=12000)
+            r = self._renderer = make_renderer(env.scene.model, self.height, self.width, max_geom=12000)
             self._model = env.scene.model
             self._trail = []
         position = env.data.qpos[env.scene.uav_qpos].copy()
         if not self._trail or np.linalg.norm(position - self._trail[-1]) > 1e-3:
             self._trail.append(position)
-        r = self._renderer
         r.update_scene(env.data, camera=CAMERAS[self.camera])
         fast_render_flags(r.scene)
         self._eye = self._keep_in_view(r.scene, position) if self.camera == "chase" else None
@@ -109,8 +103,9 @@ class RolloutRenderer:
         if r is None:
             raise RuntimeError("uav_pixels() after frame()")
         geom = mujoco.mj_name2id(self._model, mujoco.mjtObj.mjOBJ_GEOM, "uav_visual")
-        mine = [g for g in r.scene.geoms[:r.scene.ngeom]
-                if g.objtype == int(mujoco.mjtObj.mjOBJ_GEOM) and g.objid == geom]
+        mine = [
+            g for g in r.scene.geoms[: r.scene.ngeom] if g.objtype == int(mujoco.mjtObj.mjOBJ_GEOM) and g.objid == geom
+        ]
         seen = r.render().astype(np.int16)
         alphas = [float(g.rgba[3]) for g in mine]
         for g in mine:
@@ -152,8 +147,9 @@ class RolloutRenderer:
         if o.trail and len(self._trail) > 1:
             self._draw_polyline(scene, np.asarray(self._trail), 0.03, _TRAIL_RGBA)
         if o.goal and env.episode is not None:
-            self._add(scene, mujoco.mjtGeom.mjGEOM_SPHERE, [env.config.goal_epsilon, 0, 0], env.episode.goal,
-                      _EYE, _GOAL_RGBA)
+            self._add(
+                scene, mujoco.mjtGeom.mjGEOM_SPHERE, [env.config.goal_epsilon, 0, 0], env.episode.goal, _EYE, _GOAL_RGBA
+            )
 
     def voxel_cells(self) -> tuple[np.ndarray, np.ndarray]:
         """World centres of the local map's occupied voxels inside the arena (only the visible ones when
@@ -168,8 +164,11 @@ class RolloutRenderer:
         world = idx + first
         inside = scene.grid.contains_index(world)
         idx, world = idx[inside], world[inside]
-        is_mover = movers[idx[:, 0], idx[:, 1], idx[:, 2]].astype(bool) if movers is not None else \
-            np.zeros(len(idx), dtype=bool)
+        is_mover = (
+            movers[idx[:, 0], idx[:, 1], idx[:, 2]].astype(bool)
+            if movers is not None
+            else np.zeros(len(idx), dtype=bool)
+        )
         return scene.grid.centre_of(world), is_mover
 
     def voxel_boxes(self) -> list[tuple[np.ndarray, np.ndarray, bool]]:
@@ -180,8 +179,14 @@ class RolloutRenderer:
         v = self.env.scene.grid.voxel
         order = np.lexsort((centres[:, 2], centres[:, 1], centres[:, 0], is_mover))
         centres, is_mover = centres[order], is_mover[order]
-        breaks = np.flatnonzero(np.any(np.diff(centres[:, :2], axis=0) != 0, axis=1)
-                                | (np.diff(centres[:, 2]) > 1.5 * v) | (np.diff(is_mover.astype(int)) != 0)) + 1
+        breaks = (
+            np.flatnonzero(
+                np.any(np.diff(centres[:, :2], axis=0) != 0, axis=1)
+                | (np.diff(centres[:, 2]) > 1.5 * v)
+                | (np.diff(is_mover.astype(int)) != 0)
+            )
+            + 1
+        )
         boxes = []
         for run in np.split(np.arange(len(centres)), breaks)[: self.overlays.max_voxels]:
             lo, hi = centres[run[0]], centres[run[-1]]
@@ -221,8 +226,14 @@ class RolloutRenderer:
     def _add(scene: mujoco.MjvScene, kind, size, pos, mat, rgba) -> None:
         if scene.ngeom >= scene.maxgeom:
             return
-        mujoco.mjv_initGeom(scene.geoms[scene.ngeom], kind, np.asarray(size, float), np.asarray(pos, float),
-                            np.asarray(mat, float), np.asarray(rgba, np.float32))
+        mujoco.mjv_initGeom(
+            scene.geoms[scene.ngeom],
+            kind,
+            np.asarray(size, float),
+            np.asarray(pos, float),
+            np.asarray(mat, float),
+            np.asarray(rgba, np.float32),
+        )
         scene.ngeom += 1
 
     def close(self) -> None:
@@ -257,126 +268,3 @@ def _segment_hits_box(a: np.ndarray, b: np.ndarray, centre: np.ndarray, half: np
         if t0 > t1:
             return False
     return True
-
-
-def frame_every(config, fps: float | None) -> int | None:
-    """Physics substeps between two frames for ``fps`` frames per simulated second (None: one frame per
-    env step)."""
-    if fps is None:
-        return None
-    if not fps > 0:
-        raise ValueError(f"fps={fps!r} is invalid: must be > 0 (or None for one frame per step)")
-    return max(1, int(round(1.0 / (fps * config.scene.timestep))))
-
-
-def video_fps(config, fps: float | None) -> float:
-    """Frames per second that make a video of ``play_episode(fps=fps)`` play in real time."""
-    every = frame_every(config, fps)
-    return 1.0 / config.period if every is None else 1.0 / (every * config.scene.timestep)
-
-
-def caption_text(label: str, env) -> str:
-    core = env.unwrapped
-    return f"{label} | step {core.steps_taken} | {core.distance_to_goal:.1f} m to goal"
-
-
-def play_episode(env, policy: Callable, renderer: RolloutRenderer, seed: int,
-                 on_start: Callable[[], None] | None = None, fps: float | None = None,
-                 label: str | None = None, hold: float = 0.0) -> tuple[list[np.ndarray], dict]:
-    """Frames of one episode (the first after reset) and its final info.
-
-    ``fps`` None: one frame after the reset and after each step. Otherwise frames of the physics states
-    inside each step, every ``frame_every`` substeps, so that the video (written at ``video_fps``) plays
-    in real time; the overlays' voxel map changes once per step, as the agent's observation does.
-    ``label``: each frame gets a caption band (label, step, distance to goal), the last one the episode's
-    outcome, held for ``hold`` seconds."""
-    core = env.unwrapped
-    every = frame_every(core.config, fps)
-    frames: list[np.ndarray] = []
-    texts: list[str] = []
-    substeps = 0
-
-    def grab() -> None:
-        frames.append(renderer.frame())
-        if label is not None:
-            texts.append(caption_text(label, env))
-
-    def start() -> None:
-        if on_start is not None:
-            on_start()
-        renderer.reset_trail()
-
-    def after_step() -> None:
-        if every is None or not frames:  # every step, or the reset's frame in smooth mode
-            grab()
-
-    def on_substep() -> None:
-        nonlocal substeps
-        substeps += 1
-        if substeps % every == 0:
-            grab()
-
-    core.on_substep = on_substep if every is not None else None
-    try:
-        info, _ = fly_episode(env, policy, seed, start, after_step)
-    finally:
-        core.on_substep = None
-    if every is not None and substeps % every:
-        grab()  # the final state (a collision ends a step early)
-    if label is not None:
-        texts[-1] = caption_text(label, env)  # the final state, after the step's count has moved on
-        end = outcome(info)
-        frames = [caption(f, t) for f, t in zip(frames[:-1], texts[:-1])] + [caption(frames[-1], texts[-1], end)]
-    frames += [frames[-1]] * int(round(hold * video_fps(core.config, fps)))
-    return frames, info
-
-
-def write_video(frames: Iterable[np.ndarray], path: str | Path, fps: float) -> Path:
-    """mp4 (libx264) or gif by the suffix of ``path``, written atomically."""
-    path = Path(path)
-    frames = list(frames)
-    with atomic_path(path) as tmp:
-        if path.suffix == ".gif":
-            imageio.mimsave(tmp, frames, format="GIF", duration=1000 / fps, loop=0)
-        else:
-            imageio.mimsave(tmp, frames, format="FFMPEG", fps=fps, codec="libx264", quality=7,
-                            macro_block_size=8, ffmpeg_log_level="error")
-    return path
-
-
-def contact_sheet(frames: list[np.ndarray], path: str | Path, columns: int = 4, thumb_width: int = 320) -> Path:
-    """A grid of evenly spaced frames, downscaled, as a PNG."""
-    columns = max(1, min(columns, len(frames)))
-    picks = np.linspace(0, len(frames) - 1, num=min(len(frames), columns * 2)).round().astype(int)
-    step = max(1, frames[0].shape[1] // thumb_width)
-    thumbs = [frames[i][::step, ::step] for i in picks]
-    rows = math.ceil(len(thumbs) / columns)
-    h, w, _ = thumbs[0].shape
-    sheet = np.full((rows * h, columns * w, 3), 255, dtype=np.uint8)
-    for n, thumb in enumerate(thumbs):
-        r, c = divmod(n, columns)
-        sheet[r * h:(r + 1) * h, c * w:(c + 1) * w] = thumb
-    buf = io.BytesIO()
-    imageio.imwrite(buf, sheet, format="PNG")
-    write_bytes_atomic(path, buf.getvalue())
-    return Path(path)
-
-
-def record_policy_video(policy: Callable, env, path: str | Path, seed: int, episodes: int = 1,
-                        camera: str = "chase") -> Path | None:
-    """A short video of ``policy`` flying ``env`` (closed afterwards); returns None (with a warning) when
-    rendering is unavailable, so that training never fails because of it."""
-    import warnings
-
-    config = env.unwrapped.config
-    try:
-        with RolloutRenderer(env, 480, 360, camera) as renderer:
-            frames = []
-            for i in range(episodes):
-                frames += play_episode(env, policy, renderer, seed + i)[0]
-        return write_video(frames, path, fps=1.0 / config.period)
-    except RenderingUnavailable as error:
-        warnings.warn(f"no video recorded: {error}", RuntimeWarning, stacklevel=2)
-        return None
-    finally:
-        env.close()

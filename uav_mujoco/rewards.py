@@ -3,6 +3,7 @@
 Each term returns an unscaled value; ``RewardConfig`` holds the scales (with their signs). The presets
 hold exactly the paper's Table I values.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, fields

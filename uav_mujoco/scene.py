@@ -4,6 +4,7 @@
 config and seed give an identical model. Elements have stable names by kind (``wall_3``, ``pillar_0``,
 ``floating_1``, ``tunnel_0_roof``, ``mover_2``, ``boundary_0``).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -80,7 +81,8 @@ def build_scene(config: SceneConfig, rng: np.random.Generator) -> Scene:
     grid = VoxelGrid.covering(
         (-config.arena_size[0] / 2, -config.arena_size[1] / 2, 0.0),
         (config.arena_size[0] / 2, config.arena_size[1] / 2, config.arena_size[2]),
-        config.voxel_size)
+        config.voxel_size,
+    )
     failure = "its free volume was never connected"
     for _ in range(LAYOUT_ATTEMPTS):
         try:
@@ -100,8 +102,10 @@ def build_scene(config: SceneConfig, rng: np.random.Generator) -> Scene:
         if region.sum() >= CONNECTED_SHARE * free.sum():
             break
     else:
-        raise LayoutError(f"no usable layout in {LAYOUT_ATTEMPTS} attempts ({failure}): lower the obstacle "
-                          f"counts or sizes of SceneConfig(kind={config.kind!r})")
+        raise LayoutError(
+            f"no usable layout in {LAYOUT_ATTEMPTS} attempts ({failure}): lower the obstacle "
+            f"counts or sizes of SceneConfig(kind={config.kind!r})"
+        )
     free_cells = np.argwhere(region)
     table = _summed_volume(region)
     plans = [_plan_mover(config, grid, table, free_cells, i, rng) for i in range(config.n_movers)]
@@ -125,11 +129,24 @@ def _assemble(config, spec, model, grid, occupied, region, layout, movers, mover
     geom_kind[mover_geoms] = KIND_DYNAMIC
     joints = [model.joint(f"uav_{a}") for a in "xyz"]
     return Scene(
-        config=config, spec=spec, model=model, grid=grid, occupied=occupied, free_region=region,
-        elements=elements, movers=movers, uav_body=uav_body, uav_geom=model.geom(UAV_COLLISION).id,
-        uav_qpos=np.array([int(j.qposadr[0]) for j in joints]), uav_dof=np.array([int(j.dofadr[0]) for j in joints]),
-        static_geoms=static_geoms, mover_geoms=mover_geoms, mover_mocap=mover_mocap,
-        goal_mocap=int(model.body_mocapid[model.body("goal").id]), geom_kind=geom_kind)
+        config=config,
+        spec=spec,
+        model=model,
+        grid=grid,
+        occupied=occupied,
+        free_region=region,
+        elements=elements,
+        movers=movers,
+        uav_body=uav_body,
+        uav_geom=model.geom(UAV_COLLISION).id,
+        uav_qpos=np.array([int(j.qposadr[0]) for j in joints]),
+        uav_dof=np.array([int(j.dofadr[0]) for j in joints]),
+        static_geoms=static_geoms,
+        mover_geoms=mover_geoms,
+        mover_mocap=mover_mocap,
+        goal_mocap=int(model.body_mocapid[model.body("goal").id]),
+        geom_kind=geom_kind,
+    )
 
 
 def _make_spec(config: SceneConfig, layout: list[Primitive]) -> mujoco.MjSpec:
@@ -146,42 +163,71 @@ def _make_spec(config: SceneConfig, layout: list[Primitive]) -> mujoco.MjSpec:
     for i in range(config.n_movers):
         add_mover(spec, i, config.mover_radius, pos=(0.0, 0.0, config.arena_size[2] / 2))
     goal = spec.worldbody.add_body(name="goal", mocap=True, pos=[0, 0, config.arena_size[2] / 2])
-    goal.add_geom(default=spec.find_default("visual"), name="goal_marker", type=mujoco.mjtGeom.mjGEOM_SPHERE,
-                  size=[0.15, 0, 0], rgba=[0.9, 0.1, 0.1, 0.8])
+    goal.add_geom(
+        default=spec.find_default("visual"),
+        name="goal_marker",
+        type=mujoco.mjtGeom.mjGEOM_SPHERE,
+        size=[0.15, 0, 0],
+        rgba=[0.9, 0.1, 0.1, 0.8],
+    )
     return spec
 
 
 def _add_arena(spec: mujoco.MjSpec, config: SceneConfig) -> None:
     sx, sy, sz = config.arena_size
     t = 0.1
-    spec.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
-                     rgb1=[0.25, 0.28, 0.32], rgb2=[0.32, 0.35, 0.4], width=256, height=256)
+    spec.add_texture(
+        name="grid",
+        type=mujoco.mjtTexture.mjTEXTURE_2D,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+        rgb1=[0.25, 0.28, 0.32],
+        rgb2=[0.32, 0.35, 0.4],
+        width=256,
+        height=256,
+    )
     spec.add_material(name="floor", textures=["", "grid"], texrepeat=[sx, sy], texuniform=False)
     world = spec.worldbody
     box = mujoco.mjtGeom.mjGEOM_BOX
     world.add_geom(name="floor", type=box, pos=[0, 0, -t / 2], size=[sx / 2 + t, sy / 2 + t, t / 2], material="floor")
-    world.add_geom(name="ceiling", type=box, pos=[0, 0, sz + t / 2], size=[sx / 2 + t, sy / 2 + t, t / 2],
-                   rgba=[0.8, 0.85, 0.9, 0.05])
-    sides = [((sx / 2 + t / 2, 0), (t / 2, sy / 2)), ((-sx / 2 - t / 2, 0), (t / 2, sy / 2)),
-             ((0, sy / 2 + t / 2), (sx / 2, t / 2)), ((0, -sy / 2 - t / 2), (sx / 2, t / 2))]
+    world.add_geom(
+        name="ceiling",
+        type=box,
+        pos=[0, 0, sz + t / 2],
+        size=[sx / 2 + t, sy / 2 + t, t / 2],
+        rgba=[0.8, 0.85, 0.9, 0.05],
+    )
+    sides = [
+        ((sx / 2 + t / 2, 0), (t / 2, sy / 2)),
+        ((-sx / 2 - t / 2, 0), (t / 2, sy / 2)),
+        ((0, sy / 2 + t / 2), (sx / 2, t / 2)),
+        ((0, -sy / 2 - t / 2), (sx / 2, t / 2)),
+    ]
     for i, ((x, y), (hx, hy)) in enumerate(sides):
-        world.add_geom(name=f"boundary_{i}", type=box, pos=[x, y, sz / 2], size=[hx, hy, sz / 2],
-                       rgba=[0.8, 0.85, 0.9, 0.12])
-    world.add_light(name="sun", pos=[0, 0, sz + 3], dir=[0.2, 0.3, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
-                    diffuse=[0.6, 0.6, 0.6], castshadow=False)
-    world.add_camera(name="overview", pos=[0, -1.15 * sy, 1.1 * max(sx, sy)],
-                     xyaxes=[1, 0, 0, 0, 0.7, 0.7], fovy=55)
+        world.add_geom(
+            name=f"boundary_{i}", type=box, pos=[x, y, sz / 2], size=[hx, hy, sz / 2], rgba=[0.8, 0.85, 0.9, 0.12]
+        )
+    world.add_light(
+        name="sun",
+        pos=[0, 0, sz + 3],
+        dir=[0.2, 0.3, -1],
+        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+        diffuse=[0.6, 0.6, 0.6],
+        castshadow=False,
+    )
+    world.add_camera(name="overview", pos=[0, -1.15 * sy, 1.1 * max(sx, sy)], xyaxes=[1, 0, 0, 0, 0.7, 0.7], fovy=55)
 
 
 def _add_primitive(spec: mujoco.MjSpec, p: Primitive) -> None:
     shape = mujoco.mjtGeom.mjGEOM_BOX if p.shape == "box" else mujoco.mjtGeom.mjGEOM_CYLINDER
     quat = [np.cos(p.yaw / 2), 0, 0, np.sin(p.yaw / 2)]
-    spec.worldbody.add_geom(name=p.name, type=shape, pos=list(p.pos), size=list(p.size), quat=quat,
-                            rgba=_OBSTACLE_RGBA[p.kind])
+    spec.worldbody.add_geom(
+        name=p.name, type=shape, pos=list(p.pos), size=list(p.size), quat=quat, rgba=_OBSTACLE_RGBA[p.kind]
+    )
 
 
-def _plan_mover(config: SceneConfig, grid: VoxelGrid, table: np.ndarray, cells: np.ndarray, index: int,
-                rng: np.random.Generator) -> MoverPlan:
+def _plan_mover(
+    config: SceneConfig, grid: VoxelGrid, table: np.ndarray, cells: np.ndarray, index: int, rng: np.random.Generator
+) -> MoverPlan:
     """A motion model and a free box region for mover ``index``; its sphere stays inside free voxels."""
     motion = config.mover_motions[index % len(config.mover_motions)]
     speed = float(rng.uniform(*config.mover_speed_range))
@@ -220,8 +266,16 @@ def _summed_volume(region: np.ndarray) -> np.ndarray:
 
 def _box_is_free(table: np.ndarray, lo, hi) -> bool:
     (a, b, c), (d, e, f) = lo, (hi[0] + 1, hi[1] + 1, hi[2] + 1)
-    total = (table[d, e, f] - table[a, e, f] - table[d, b, f] - table[d, e, c]
-             + table[a, b, f] + table[a, e, c] + table[d, b, c] - table[a, b, c])
+    total = (
+        table[d, e, f]
+        - table[a, e, f]
+        - table[d, b, f]
+        - table[d, e, c]
+        + table[a, b, f]
+        + table[a, e, c]
+        + table[d, b, c]
+        - table[a, b, c]
+    )
     return total == (d - a) * (e - b) * (f - c)
 
 

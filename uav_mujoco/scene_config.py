@@ -1,4 +1,5 @@
 """Frozen configuration of a procedural scene: arena, obstacles, moving drones and the UAV body."""
+
 from __future__ import annotations
 
 import math
@@ -96,31 +97,53 @@ class SceneConfig:
         sx, sy, sz = self.arena_size
         voxels = math.prod(math.ceil(side / self.voxel_size - 1e-9) for side in self.arena_size)
         if voxels > MAX_VOXELS:
-            fail(owner, "arena_size", self.arena_size,
-                 f"with voxel_size={self.voxel_size:g} m the lattice would hold {voxels:,} voxels; at most "
-                 f"{MAX_VOXELS:,} are allowed: shrink the arena or use larger voxels")
+            fail(
+                owner,
+                "arena_size",
+                self.arena_size,
+                f"with voxel_size={self.voxel_size:g} m the lattice would hold {voxels:,} voxels; at most "
+                f"{MAX_VOXELS:,} are allowed: shrink the arena or use larger voxels",
+            )
         if min(sx, sy, sz) < 3 * self.voxel_size:
             fail(owner, "arena_size", self.arena_size, f"each side must be >= 3 voxels ({3 * self.voxel_size:g} m)")
         for name in COUNT_FIELDS:
             if getattr(self, name) is not None:
                 check_int_range(owner, name, getattr(self, name), 0)
         check_int_range(owner, "n_movers", self.n_movers, 0)
-        for name in ("wall_length_range", "wall_height_range", "pillar_radius_range",
-                     "floating_size_range", "tunnel_length_range", "mover_speed_range"):
+        for name in (
+            "wall_length_range",
+            "wall_height_range",
+            "pillar_radius_range",
+            "floating_size_range",
+            "tunnel_length_range",
+            "mover_speed_range",
+        ):
             check_range_pair(owner, name, getattr(self, name))
         check_vector(owner, "tunnel_inner", self.tunnel_inner, 2)
         check_positive(owner, "wall_thickness", self.wall_thickness)
         check_positive(owner, "mover_radius", self.mover_radius)
         check_positive(owner, "timestep", self.timestep)
         if not TIMESTEP_RANGE[0] <= self.timestep <= TIMESTEP_RANGE[1]:
-            fail(owner, "timestep", self.timestep,
-                 f"must be in [{TIMESTEP_RANGE[0]:g}, {TIMESTEP_RANGE[1]:g}] s (implicitfast with stiff servos)")
+            fail(
+                owner,
+                "timestep",
+                self.timestep,
+                f"must be in [{TIMESTEP_RANGE[0]:g}, {TIMESTEP_RANGE[1]:g}] s (implicitfast with stiff servos)",
+            )
         if self.wall_length_range[1] > 0.8 * min(sx, sy):
-            fail(owner, "wall_length_range", self.wall_length_range,
-                 f"high must be <= {0.8 * min(sx, sy):g} m (80 % of the arena side) so that routes around walls exist")
+            fail(
+                owner,
+                "wall_length_range",
+                self.wall_length_range,
+                f"high must be <= {0.8 * min(sx, sy):g} m (80 % of the arena side) so that routes around walls exist",
+            )
         if self.floating_size_range[1] > sz - 2.0:
-            fail(owner, "floating_size_range", self.floating_size_range,
-                 f"high must be <= {sz - 2.0:g} m so that 1 m stays free above and below a floating box")
+            fail(
+                owner,
+                "floating_size_range",
+                self.floating_size_range,
+                f"high must be <= {sz - 2.0:g} m so that 1 m stays free above and below a floating box",
+            )
         tw, th = self.tunnel_inner
         if th + 0.2 > sz - 0.5:
             fail(owner, "tunnel_inner", self.tunnel_inner, f"height must be <= {sz - 0.7:g} m to fit under the ceiling")
@@ -132,9 +155,13 @@ class SceneConfig:
             fail(owner, "mover_radius", self.mover_radius, f"must be <= {min(sx, sy, sz) / 4:g} m for this arena")
         share = self.footprint_share()
         if share > MAX_FOOTPRINT_SHARE:
-            fail(owner, self._largest_footprint_field(), self.active_count(self._largest_footprint_field()),
-                 f"obstacles would cover {share:.0%} of the floor at their largest size; at most "
-                 f"{MAX_FOOTPRINT_SHARE:.0%} fits with free routes: lower the counts or the sizes")
+            fail(
+                owner,
+                self._largest_footprint_field(),
+                self.active_count(self._largest_footprint_field()),
+                f"obstacles would cover {share:.0%} of the floor at their largest size; at most "
+                f"{MAX_FOOTPRINT_SHARE:.0%} fits with free routes: lower the counts or the sizes",
+            )
         if self.n_movers > self.max_movers():
             fail(owner, "n_movers", self.n_movers, f"at most {self.max_movers()} movers fit in this arena")
 
@@ -162,10 +189,9 @@ class SceneConfig:
 
     def _largest_footprint_field(self) -> str:
         footprints = self._footprints()
-        return max(footprints, key=footprints.get)
+        return max(footprints, key=lambda name: footprints[name])
 
     def max_movers(self) -> int:
         """Movers need a free region each; allow one per 2 m^2 of floor."""
         sx, sy, _ = self.arena_size
         return int(sx * sy / 2.0)
-

@@ -17,6 +17,7 @@ With ``visibility=True`` the ``occupancy`` and ``movers`` channels keep only vox
 voxel is seen when no occupied voxel lies on the straight segment from the centre voxel to it (sampled
 every quarter voxel); occluded voxels read 0 there and 1 in ``occluded``.
 """
+
 from __future__ import annotations
 
 import functools
@@ -64,8 +65,15 @@ class MapConfig:
 class VoxelSensor:
     """Builds local maps from a static occupancy grid plus the dynamic geoms ray cast at each call."""
 
-    def __init__(self, model: mujoco.MjModel, grid: VoxelGrid, static_occupied: np.ndarray,
-                 dynamic_geoms, uav_body: int, config: MapConfig = MapConfig()):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        grid: VoxelGrid,
+        static_occupied: np.ndarray,
+        dynamic_geoms,
+        uav_body: int,
+        config: MapConfig = MapConfig(),
+    ):
         self.model = model
         self.grid = grid
         self.config = config
@@ -76,11 +84,16 @@ class VoxelSensor:
         self._rbound = model.geom_rbound[self.dynamic_geoms].copy()
         sizes = model.geom_size[self.dynamic_geoms, 0]
         # equal spheres no larger than a voxel (the scene's movers) take the fast path
-        self._sphere_radius = (float(sizes[0]) if len(sizes) and np.all(
-            model.geom_type[self.dynamic_geoms] == mujoco.mjtGeom.mjGEOM_SPHERE) and np.all(sizes == sizes[0])
-            and sizes[0] <= grid.voxel else None)
+        self._sphere_radius = (
+            float(sizes[0])
+            if len(sizes)
+            and np.all(model.geom_type[self.dynamic_geoms] == mujoco.mjtGeom.mjGEOM_SPHERE)
+            and np.all(sizes == sizes[0])
+            and sizes[0] <= grid.voxel
+            else None
+        )
         self._previous = np.zeros((config.size,) * 3, dtype=np.uint8)
-        self._visited = np.zeros_like(self._padded) if "visited" in config.channels else None
+        self._visited: np.ndarray | None = np.zeros_like(self._padded) if "visited" in config.channels else None
         self._paths = _sight_lines(config.size) if config.visibility else None
 
     def reset(self) -> None:
@@ -99,7 +112,7 @@ class VoxelSensor:
         n = self.config.size
         first = self.window_origin_index(data.xpos[self.uav_body])
         i, j, k = first + self._half  # the window's first voxel in the padded grid
-        static = self._padded[i:i + n, j:j + n, k:k + n]
+        static = self._padded[i : i + n, j : j + n, k : k + n]
         movers = self.movers_in_window(data, first)
         occupancy = static | movers if movers is not None else static.copy()
         return first, occupancy, movers
@@ -129,11 +142,14 @@ class VoxelSensor:
             elif name == "previous":
                 out[c] = self._previous
             elif name == "visited":
+                visited = self._visited
+                assert visited is not None  # allocated when the channel is configured
                 i, j, k = first + 2 * self._half  # the UAV's voxel in the padded lattice
-                self._visited[i, j, k] = 1
+                visited[i, j, k] = 1
                 i, j, k = first + self._half
-                out[c] = self._visited[i:i + n, j:j + n, k:k + n]
+                out[c] = visited[i : i + n, j : j + n, k : k + n]
             else:
+                assert occluded is not None  # the channel implies visibility (MapConfig checks it)
                 out[c] = occluded
         self._previous = occupancy
         return out
@@ -152,8 +168,12 @@ class VoxelSensor:
         if self._sphere_radius is not None:
             cells = sphere_voxels(pos[near], self._sphere_radius, self.grid, self.config.lines_per_voxel) - first
         else:
-            cells = voxelise(self.model, data, self.dynamic_geoms[near], self.grid,
-                             self.config.lines_per_voxel, bounds=(lo, hi)) - first
+            cells = (
+                voxelise(
+                    self.model, data, self.dynamic_geoms[near], self.grid, self.config.lines_per_voxel, bounds=(lo, hi)
+                )
+                - first
+            )
         inside = np.all((cells >= 0) & (cells < self.config.size), axis=1)
         cells = cells[inside]
         layer[cells[:, 0], cells[:, 1], cells[:, 2]] = 1
@@ -174,7 +194,7 @@ def _sight_lines(n: int) -> np.ndarray:
         keep = ~(np.all(cells == half, axis=1) | np.all(cells == target, axis=1))
         rows.append(np.ravel_multi_index(cells[keep].T, (n, n, n)) if keep.any() else np.zeros(0, dtype=int))
     width = max(len(r) for r in rows)
-    paths = np.full((len(rows), max(width, 1)), n ** 3, dtype=np.int64)
+    paths = np.full((len(rows), max(width, 1)), n**3, dtype=np.int64)
     for r, row in enumerate(rows):
-        paths[r, :len(row)] = row
+        paths[r, : len(row)] = row
     return paths

@@ -1,4 +1,5 @@
 """Start and goal sampling in a scene's free space, with clearance, distance and reachability checks."""
+
 from __future__ import annotations
 
 import math
@@ -43,9 +44,17 @@ def free_point_near(scene: Scene, point, clearance: float = 0.5) -> np.ndarray:
     return centres[int(np.argmin(np.linalg.norm(centres - np.asarray(point, dtype=float), axis=1)))]
 
 
-def sample_episode(scene: Scene, rng: np.random.Generator, distance: float, tolerance: float,
-                   clearance: float, avoid=(), avoid_radius: float = 0.0, goal_avoid_radius: float = 0.0,
-                   planner: GridPlanner | None = None) -> Episode:
+def sample_episode(
+    scene: Scene,
+    rng: np.random.Generator,
+    distance: float,
+    tolerance: float,
+    clearance: float,
+    avoid=(),
+    avoid_radius: float = 0.0,
+    goal_avoid_radius: float = 0.0,
+    planner: GridPlanner | None = None,
+) -> Episode:
     """Draw start and goal voxel centres ``distance`` +- ``tolerance`` apart, both with ``clearance``,
     the start at least ``avoid_radius`` and the goal ``goal_avoid_radius`` from every point of ``avoid``
     (the movers' initial positions), and joined by an A* path."""
@@ -76,5 +85,7 @@ def sample_episode(scene: Scene, rng: np.random.Generator, distance: float, tole
         if path is None:
             continue
         return Episode(centres[s].copy(), centres[g].copy(), path, planner.path_length(path) * grid.voxel)
-    raise LayoutError(f"no reachable start/goal pair {distance} +- {tolerance} m apart in {ATTEMPTS} draws: "
-                      "lower target_distance or raise distance_tolerance")
+    raise LayoutError(
+        f"no reachable start/goal pair {distance} +- {tolerance} m apart in {ATTEMPTS} draws: "
+        "lower target_distance or raise distance_tolerance"
+    )

@@ -3,6 +3,7 @@
 Visual and collision geoms use default classes as Menagerie models do: class ``visual`` (group 2, no
 contacts, no mass) and class ``collision`` (group 3, contacts, carries the mass).
 """
+
 from __future__ import annotations
 
 import mujoco
@@ -51,14 +52,29 @@ def add_uav(spec: mujoco.MjSpec, config: UavConfig, pos=(0.0, 0.0, 0.0)) -> mujo
     body = spec.worldbody.add_body(name=UAV_BODY, pos=list(pos), gravcomp=1.0)
     for name, axis in zip(UAV_JOINTS, _AXES):
         body.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=list(axis))
-    body.add_geom(default=visual, name="uav_visual", type=mujoco.mjtGeom.mjGEOM_MESH, meshname=UAV_MESH,
-                  rgba=[0.15, 0.35, 0.9, 1.0])
-    body.add_geom(default=collision, name=UAV_COLLISION, type=mujoco.mjtGeom.mjGEOM_SPHERE,
-                  size=[config.collision_radius, 0, 0], mass=config.mass)
+    body.add_geom(
+        default=visual,
+        name="uav_visual",
+        type=mujoco.mjtGeom.mjGEOM_MESH,
+        meshname=UAV_MESH,
+        rgba=[0.15, 0.35, 0.9, 1.0],
+    )
+    body.add_geom(
+        default=collision,
+        name=UAV_COLLISION,
+        type=mujoco.mjtGeom.mjGEOM_SPHERE,
+        size=[config.collision_radius, 0, 0],
+        mass=config.mass,
+    )
     body.add_site(name="uav_centre", size=[0.02, 0, 0])
     body.add_camera(name="uav_fpv", pos=[0.1, 0, 0], xyaxes=[0, -1, 0, 0, 0, 1], fovy=90)
-    body.add_camera(name="uav_chase", pos=[-2.0, 0, 1.0], xyaxes=[0, -1, 0, 0.45, 0, 0.9],
-                    mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACK, fovy=60)
+    body.add_camera(
+        name="uav_chase",
+        pos=[-2.0, 0, 1.0],
+        xyaxes=[0, -1, 0, 0.45, 0, 0.9],
+        mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACK,
+        fovy=60,
+    )
     force = config.mass * config.max_acceleration
     for name, joint in zip(UAV_ACTUATORS, UAV_JOINTS):
         actuator = spec.add_actuator(name=name, target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
@@ -76,10 +92,14 @@ def add_mover(spec: mujoco.MjSpec, index: int, radius: float, pos) -> mujoco.Mjs
     add_mesh_asset(spec, MOVER_MESH, MOVER_SPAN)
     visual, collision = spec.find_default("visual"), spec.find_default("collision")
     body = spec.worldbody.add_body(name=f"mover_{index}", mocap=True, pos=list(pos))
-    body.add_geom(default=visual, name=f"mover_{index}_visual", type=mujoco.mjtGeom.mjGEOM_MESH,
-                  meshname=MOVER_MESH, rgba=[0.9, 0.45, 0.1, 1.0])
-    body.add_geom(default=collision, name=f"mover_{index}", type=mujoco.mjtGeom.mjGEOM_SPHERE,
-                  size=[radius, 0, 0])
+    body.add_geom(
+        default=visual,
+        name=f"mover_{index}_visual",
+        type=mujoco.mjtGeom.mjGEOM_MESH,
+        meshname=MOVER_MESH,
+        rgba=[0.9, 0.45, 0.1, 1.0],
+    )
+    body.add_geom(default=collision, name=f"mover_{index}", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[radius, 0, 0])
     return body
 
 

@@ -1,4 +1,5 @@
 """Frame layouts for videos: a caption band drawn with Pillow, and grids of episodes (montages)."""
+
 from __future__ import annotations
 
 import math
@@ -6,16 +7,25 @@ from typing import Sequence
 
 import numpy as np
 
-OUTCOME_COLOURS = {"success": (70, 210, 100), "static": (235, 80, 70), "dynamic": (245, 150, 50),
-                   "timeout": (235, 205, 70)}
-OUTCOME_TEXT = {"success": "SUCCESS", "static": "STATIC COLLISION", "dynamic": "DYNAMIC COLLISION",
-                "timeout": "TIMEOUT"}
+OUTCOME_COLOURS = {
+    "success": (70, 210, 100),
+    "static": (235, 80, 70),
+    "dynamic": (245, 150, 50),
+    "timeout": (235, 205, 70),
+}
+OUTCOME_TEXT = {
+    "success": "SUCCESS",
+    "static": "STATIC COLLISION",
+    "dynamic": "DYNAMIC COLLISION",
+    "timeout": "TIMEOUT",
+}
 BAND_RGB = (24, 26, 32)
 TEXT_RGB = (235, 235, 235)
 
 
 def _font(size: int):
     from PIL import ImageFont
+
     try:
         return ImageFont.load_default(size=size)  # scalable with FreeType (Pillow >= 10.1)
     except TypeError:
@@ -64,6 +74,6 @@ def tile(videos: Sequence[Sequence[np.ndarray]], columns: int | None = None) -> 
         canvas = np.zeros((rows * h, columns * w, c), dtype=np.uint8)
         for i, video in enumerate(videos):
             r, col = divmod(i, columns)
-            canvas[r * h:(r + 1) * h, col * w:(col + 1) * w] = video[min(t, len(video) - 1)]
+            canvas[r * h : (r + 1) * h, col * w : (col + 1) * w] = video[min(t, len(video) - 1)]
         out.append(canvas)
     return out

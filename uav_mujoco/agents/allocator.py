@@ -5,6 +5,7 @@ these 2-core machines about half of the training time then goes to the kernel. K
 the heap (no mmap for large blocks, no trimming) makes ``learn()`` 2-3x faster for the cost of resident
 memory. ``tune_malloc()`` applies it through ``mallopt`` (no effect, and no error, off glibc).
 """
+
 from __future__ import annotations
 
 import ctypes

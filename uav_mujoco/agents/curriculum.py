@@ -14,6 +14,7 @@ Layout of a run folder::
     RUN/<algo>/logs/stage<k>_<perm>/   SB3 progress.csv and TensorBoard events
     RUN/<algo>/plots/<algo>_<metric>.png
 """
+
 from __future__ import annotations
 
 import json
@@ -99,12 +100,15 @@ class RunConfig:
             raw["algorithms"], raw["stages"] = tuple(raw["algorithms"]), tuple(raw["stages"])
             return cls(**raw)
         except (json.JSONDecodeError, KeyError, TypeError) as error:
-            raise RunFolderError(f"{path} is unreadable ({type(error).__name__}: {error}): it is not the config "
-                                 f"of a run; restore it from command.txt's command or start a new run") from None
+            raise RunFolderError(
+                f"{path} is unreadable ({type(error).__name__}: {error}): it is not the config "
+                f"of a run; restore it from command.txt's command or start a new run"
+            ) from None
 
 
-def resolve_presets(algorithms, changes_all: dict, changes_by_algo: dict[str, dict], variant: str = "tuned"
-                    ) -> dict[str, dict]:
+def resolve_presets(
+    algorithms, changes_all: dict, changes_by_algo: dict[str, dict], variant: str = "tuned"
+) -> dict[str, dict]:
     out = {}
     for a in algorithms:
         base = load_preset(a, variant)
@@ -129,8 +133,14 @@ class StageCallback(BaseCallback):
         if self.model.num_timesteps - self.stage_start < progress.state.next_eval:
             return True
         row = self.runner.evaluate(self.model, self.training_env, self.stage, self.permutation, self.stage_start)
-        for key in ("success_rate", "collision_rate", "static_collision_rate", "dynamic_collision_rate",
-                    "mean_path_length", "spl"):
+        for key in (
+            "success_rate",
+            "collision_rate",
+            "static_collision_rate",
+            "dynamic_collision_rate",
+            "mean_path_length",
+            "spl",
+        ):
             self.logger.record(f"eval/{key}", row[key])
         return not self.runner.threshold_reached(self.stage)
 
@@ -157,9 +167,15 @@ class AlgorithmRun:
         vecnorm = venv if isinstance(venv, VecNormalize) else None
         result = evaluate(model_policy(model, vecnorm), env, self.config.eval_episodes, EVAL_SEED_BASE)
         env.close()
-        return {"algorithm": self.algorithm, "stage": k + 1, "permutation": permutation,
-                "timesteps": model.num_timesteps, "stage_timesteps": model.num_timesteps - stage_start,
-                "wall_time": round(self.progress.wall_time(), 1), **result.as_dict()}
+        return {
+            "algorithm": self.algorithm,
+            "stage": k + 1,
+            "permutation": permutation,
+            "timesteps": model.num_timesteps,
+            "stage_timesteps": model.num_timesteps - stage_start,
+            "wall_time": round(self.progress.wall_time(), 1),
+            **result.as_dict(),
+        }
 
     def _update_best(self, model, venv, k: int, row: dict) -> None:
         best = self.progress.state.best
@@ -236,8 +252,12 @@ class AlgorithmRun:
         wall_start = self.progress.wall_time()
         if remaining > 0 and not self.threshold_reached(k):
             self.reporter.start_stage(self.label(k), cfg.steps_per_stage, model.num_timesteps - stage_start)
-            model.learn(total_timesteps=remaining, reset_num_timesteps=False, callback=callback,
-                        log_interval=1 if self.algorithm == "ppo" else 10)
+            model.learn(
+                total_timesteps=remaining,
+                reset_num_timesteps=False,
+                callback=callback,
+                log_interval=1 if self.algorithm == "ppo" else 10,
+            )
             self.reporter.close_bar()
         last = self.rows[-1] if self.rows else None
         if last is None or int(last["stage"]) != k + 1 or int(last["timesteps"]) != model.num_timesteps:
@@ -250,27 +270,42 @@ class AlgorithmRun:
         self.progress.finish_stage(k)
         venv.close()
         self.plot()
-        reason = (f"success reached {cfg.advance_threshold:g}" if self.threshold_reached(k)
-                  else "budget spent")
-        self.reporter.line(stage_line(self.label(k), self.rows[-1], self.progress.state.best.get(str(k), 0.0),
-                                      self.progress.wall_time() - wall_start, reason))
+        reason = f"success reached {cfg.advance_threshold:g}" if self.threshold_reached(k) else "budget spent"
+        self.reporter.line(
+            stage_line(
+                self.label(k),
+                self.rows[-1],
+                self.progress.state.best.get(str(k), 0.0),
+                self.progress.wall_time() - wall_start,
+                reason,
+            )
+        )
 
     def _record(self, model, venv, k: int, perm: str) -> None:
         try:
-            from ..recording import record_policy_video
+            from ..videos import record_policy_video
         except ImportError:
             return
         vecnorm = venv if isinstance(venv, VecNormalize) else None
-        record_policy_video(model_policy(model, vecnorm), preset_env(perm, self.preset),
-                            self.stage_dir(k) / "rollout.mp4", seed=EVAL_SEED_BASE)
+        record_policy_video(
+            model_policy(model, vecnorm),
+            preset_env(perm, self.preset),
+            self.stage_dir(k) / "rollout.mp4",
+            seed=EVAL_SEED_BASE,
+        )
 
     def plot(self) -> None:
         if self.rows:
             plot_curves(self.rows, self.folder / "plots", self.algorithm)
 
 
-def run_curriculum(config: RunConfig, run_dir: str | Path, command: str = "", progress_bar: bool = True,
-                   reporter: Reporter | None = None) -> dict[str, list[dict]]:
+def run_curriculum(
+    config: RunConfig,
+    run_dir: str | Path,
+    command: str = "",
+    progress_bar: bool = True,
+    reporter: Reporter | None = None,
+) -> dict[str, list[dict]]:
     """Train each algorithm of ``config`` in ``run_dir``/<algo>; resumes whatever the folder already holds."""
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -298,6 +333,7 @@ def reference_levels(config: RunConfig, run_dir: Path) -> dict:
         return json.loads(path.read_text())
     from ..baselines import make_baseline
     from ..nav_env import make_env
+
     levels: dict = {}
     for perm in config.stages:
         for name in REFERENCE_BASELINES:

@@ -3,6 +3,7 @@
 SPL follows Anderson et al. (2018): the mean over episodes of S_i * l_i / max(p_i, l_i), with S_i the
 success flag, l_i the A*-optimal length and p_i the flown length, so failures count as 0.
 """
+
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
@@ -38,8 +39,13 @@ class EvalResult:
         return asdict(self)
 
 
-def evaluate(policy: Callable[[dict], np.ndarray], env: gym.Env, episodes: int,
-             seed_base: int = EVAL_SEED_BASE, on_episode_start: Callable[[], None] | None = None) -> EvalResult:
+def evaluate(
+    policy: Callable[[dict], np.ndarray],
+    env: gym.Env,
+    episodes: int,
+    seed_base: int = EVAL_SEED_BASE,
+    on_episode_start: Callable[[], None] | None = None,
+) -> EvalResult:
     """Run ``episodes`` episodes of ``policy(obs) -> action`` on ``env`` (a TimeLimit-wrapped UavNavEnv)."""
     outcomes, flown, optimal, returns, steps = [], [], [], [], []
     for i in range(episodes):
@@ -49,27 +55,35 @@ def evaluate(policy: Callable[[dict], np.ndarray], env: gym.Env, episodes: int,
         flown.append(info["path_length"])
         optimal.append(info["optimal_path_length"])
         returns.append(total)
-    outcomes = np.array(outcomes)
-    flown, optimal = np.array(flown), np.array(optimal)
-    success = outcomes == "success"
-    spl = np.where(success, optimal / np.maximum(flown, optimal), 0.0)
-    rate = lambda kind: float(np.mean(outcomes == kind))  # noqa: E731
+    kinds = np.array(outcomes)
+    flown_m, optimal_m = np.array(flown), np.array(optimal)
+    success = kinds == "success"
+    spl = np.where(success, optimal_m / np.maximum(flown_m, optimal_m), 0.0)
+    rate = lambda kind: float(np.mean(kinds == kind))  # noqa: E731
     return EvalResult(
-        episodes=episodes, success_rate=rate("success"),
-        collision_rate=round(rate("static") + rate("dynamic"), 12), static_collision_rate=rate("static"),
-        dynamic_collision_rate=rate("dynamic"), timeout_rate=rate("timeout"),
-        mean_path_length=float(flown.mean()),
-        mean_success_path_length=float(flown[success].mean()) if success.any() else float("nan"),
-        mean_optimal_length=float(optimal.mean()), spl=float(spl.mean()), mean_return=float(np.mean(returns)),
-        mean_steps=float(np.mean(steps)))
+        episodes=episodes,
+        success_rate=rate("success"),
+        collision_rate=round(rate("static") + rate("dynamic"), 12),
+        static_collision_rate=rate("static"),
+        dynamic_collision_rate=rate("dynamic"),
+        timeout_rate=rate("timeout"),
+        mean_path_length=float(flown_m.mean()),
+        mean_success_path_length=float(flown_m[success].mean()) if success.any() else float("nan"),
+        mean_optimal_length=float(optimal_m.mean()),
+        spl=float(spl.mean()),
+        mean_return=float(np.mean(returns)),
+        mean_steps=float(np.mean(steps)),
+    )
 
 
 def model_policy(model, vec_normalize=None) -> Callable[[dict], np.ndarray]:
     """Deterministic actions of an SB3 model for one (unbatched) observation."""
+
     def act(obs: dict) -> np.ndarray:
         batch = {k: v[None] for k, v in obs.items()}
         if vec_normalize is not None:
             batch = vec_normalize.normalize_obs(batch)
         action, _ = model.predict(batch, deterministic=True)
         return action[0]
+
     return act

@@ -19,6 +19,7 @@ Where the observation holds the UAV's velocity (``EnvConfig.observe_velocity``) 
 the centre voxel (``EnvConfig.observe_offset``), they join the goal MLP's input: the velocity scaled by
 the UAV's top speed (half the space's bound), the offset as it is (in voxels).
 """
+
 from __future__ import annotations
 
 import gymnasium as gym
@@ -34,10 +35,20 @@ def _conv_out(n: int, kernel: int, stride: int, padding: int) -> int:
 class VoxelExtractor(BaseFeaturesExtractor):
     """Dict(map=(C, n, n, n) uint8, goal=(3,)) -> features (map_features + goal_features,)."""
 
-    def __init__(self, observation_space: gym.spaces.Dict, channels: tuple[int, int] = (16, 32),
-                 patch: int = 3, map_features: int = 128, goal_features: int = 64, goal_scale: float = 5.0,
-                 neighbours: bool = True):
+    velocity_scale: torch.Tensor  # a buffer, present when the observation holds the velocity
+
+    def __init__(
+        self,
+        observation_space: gym.spaces.Dict,
+        channels: tuple[int, int] = (16, 32),
+        patch: int = 3,
+        map_features: int = 128,
+        goal_features: int = 64,
+        goal_scale: float = 5.0,
+        neighbours: bool = True,
+    ):
         map_space = observation_space["map"]
+        assert isinstance(map_space, gym.spaces.Box)
         in_channels, n = map_space.shape[0], map_space.shape[1]
         extra = 27 * in_channels if neighbours else 0
         super().__init__(observation_space, features_dim=map_features + goal_features + extra)
@@ -46,20 +57,25 @@ class VoxelExtractor(BaseFeaturesExtractor):
         c1, c2 = channels
         side = _conv_out(_conv_out(n, patch, patch, 0), 3, 2, 1)
         self.map_net = nn.Sequential(
-            nn.Conv3d(in_channels, c1, kernel_size=patch, stride=patch), nn.ReLU(),
-            nn.Conv3d(c1, c2, kernel_size=3, stride=2, padding=1), nn.ReLU(),
+            nn.Conv3d(in_channels, c1, kernel_size=patch, stride=patch),
+            nn.ReLU(),
+            nn.Conv3d(c1, c2, kernel_size=3, stride=2, padding=1),
+            nn.ReLU(),
             nn.Flatten(),
-            nn.Linear(c2 * side ** 3, map_features), nn.ReLU(),
+            nn.Linear(c2 * side**3, map_features),
+            nn.ReLU(),
         )
         # the goal enters as (g / scale, g / |g|, |g| / scale): the direction is what the action depends on
-        self.with_velocity = "velocity" in observation_space.spaces
-        if self.with_velocity:
-            speed = torch.as_tensor(observation_space["velocity"].high, dtype=torch.float32) / 2.0
+        velocity = observation_space.spaces.get("velocity")
+        self.with_velocity = isinstance(velocity, gym.spaces.Box)
+        if isinstance(velocity, gym.spaces.Box):
+            speed = torch.as_tensor(velocity.high, dtype=torch.float32) / 2.0
             self.register_buffer("velocity_scale", speed.clamp_min(1e-6))
         self.with_offset = "offset" in observation_space.spaces
         inputs = 7 + 3 * self.with_velocity + 3 * self.with_offset
-        self.goal_net = nn.Sequential(nn.Linear(inputs, goal_features), nn.ReLU(),
-                                      nn.Linear(goal_features, goal_features), nn.ReLU())
+        self.goal_net = nn.Sequential(
+            nn.Linear(inputs, goal_features), nn.ReLU(), nn.Linear(goal_features, goal_features), nn.ReLU()
+        )
         self.goal_scale = goal_scale
 
     def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
@@ -75,5 +91,5 @@ class VoxelExtractor(BaseFeaturesExtractor):
         parts = [self.map_net(voxels), self.goal_net(goal_in)]
         if self.neighbours:
             c = self._centre
-            parts.append(voxels[:, :, c - 1:c + 2, c - 1:c + 2, c - 1:c + 2].flatten(1))
+            parts.append(voxels[:, :, c - 1 : c + 2, c - 1 : c + 2, c - 1 : c + 2].flatten(1))
         return torch.cat(parts, dim=1)

@@ -1,4 +1,5 @@
 """SB3 model construction from presets, and moving or freezing the shared features extractor."""
+
 from __future__ import annotations
 
 from typing import Any, Callable
@@ -30,15 +31,20 @@ class DDPGTwoRates(DDPG):
                 group["lr"] = self.critic_learning_rate
 
 
-ALGORITHM_CLASSES = {"ppo": PPO, "dqn": DQN, "ddpg": DDPGTwoRates}
+ALGORITHM_CLASSES: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "dqn": DQN, "ddpg": DDPGTwoRates}
 
 
 def preset_env(permutation: str, preset: dict[str, Any]) -> gym.Env:
     """The env an algorithm preset trains and is evaluated on: its reward, action mode, map channels and
     ``env`` table (EnvConfig fields)."""
     channels = tuple(preset.get("map_channels", ("occupancy",)))
-    return make_env(permutation, reward=preset["reward"], action_mode=preset["action_mode"],
-                    map=MapConfig(channels=channels), **preset.get("env", {}))
+    return make_env(
+        permutation,
+        reward=preset["reward"],
+        action_mode=preset["action_mode"],
+        map=MapConfig(channels=channels),
+        **preset.get("env", {}),
+    )
 
 
 def env_factory(permutation: str, preset: dict[str, Any], seed: int) -> Callable[[], gym.Env]:
@@ -46,29 +52,32 @@ def env_factory(permutation: str, preset: dict[str, Any], seed: int) -> Callable
         env = preset_env(permutation, preset)
         env.reset(seed=seed)
         return gym.wrappers.RecordEpisodeStatistics(env)
+
     return make
 
 
-def make_vec_env(permutation: str, preset: dict[str, Any], seed: int, n_envs: int | None = None,
-                 vec: str = "dummy") -> VecEnv:
+def make_vec_env(
+    permutation: str, preset: dict[str, Any], seed: int, n_envs: int | None = None, vec: str = "dummy"
+) -> VecEnv:
     """Training envs of a permutation (VecNormalize on the reward where the preset asks, as for PPO)."""
     n = n_envs or preset["n_envs"]
     fns = [env_factory(permutation, preset, seed + 1000 * i) for i in range(n)]
-    venv = SubprocVecEnv(fns) if vec == "subproc" and n > 1 else DummyVecEnv(fns)
+    venv: VecEnv = SubprocVecEnv(fns) if vec == "subproc" and n > 1 else DummyVecEnv(fns)
     venv.seed(seed)
     if preset.get("vec_normalize"):
         # the reward only: the extractor scales the goal itself, and a per-axis running normalisation of
         # g bent the direction g/|g| it computes by a median 36 degrees within 1 m of the goal
-        venv = VecNormalize(venv, norm_obs=False, norm_reward=True,
-                            gamma=preset["hyperparameters"].get("gamma", 0.99))
+        venv = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=preset["hyperparameters"].get("gamma", 0.99))
     return venv
 
 
 def policy_kwargs(preset: dict[str, Any]) -> dict[str, Any]:
     """A fresh dict per model (SB3 keeps it by reference and DDPG adds keys to it)."""
     policy = dict(preset.get("policy", {}))
-    kwargs: dict[str, Any] = {"features_extractor_class": VoxelExtractor,
-                              "net_arch": list(policy.get("net_arch", [128, 128]))}
+    kwargs: dict[str, Any] = {
+        "features_extractor_class": VoxelExtractor,
+        "net_arch": list(policy.get("net_arch", [128, 128])),
+    }
     if "n_critics" in policy:
         kwargs["n_critics"] = int(policy["n_critics"])
     if "weight_decay" in preset["hyperparameters"]:
@@ -76,22 +85,32 @@ def policy_kwargs(preset: dict[str, Any]) -> dict[str, Any]:
     return kwargs
 
 
-def build_model(preset: dict[str, Any], venv: VecEnv, seed: int, tensorboard_log: str | None = None,
-                device: str = "cpu") -> BaseAlgorithm:
+def build_model(
+    preset: dict[str, Any], venv: VecEnv, seed: int, tensorboard_log: str | None = None, device: str = "cpu"
+) -> BaseAlgorithm:
     algorithm = preset["algorithm"]
     hyper = dict(preset["hyperparameters"])
     hyper.pop("weight_decay", None)
-    kwargs: dict[str, Any] = dict(policy_kwargs=policy_kwargs(preset), seed=seed, verbose=0, device=device,
-                                  tensorboard_log=tensorboard_log)
+    kwargs: dict[str, Any] = dict(
+        policy_kwargs=policy_kwargs(preset), seed=seed, verbose=0, device=device, tensorboard_log=tensorboard_log
+    )
     if algorithm == "ddpg":
-        n_actions = venv.action_space.shape[0]
-        kwargs["action_noise"] = OrnsteinUhlenbeckActionNoise(np.zeros(n_actions),
-                                                              preset.get("ou_sigma", 0.2) * np.ones(n_actions))
+        n_actions = int(np.prod(venv.action_space.shape or (1,)))
+        kwargs["action_noise"] = OrnsteinUhlenbeckActionNoise(
+            np.zeros(n_actions), preset.get("ou_sigma", 0.2) * np.ones(n_actions)
+        )
     if algorithm in ("dqn", "ddpg"):
         hyper["buffer_size"] = int(hyper["buffer_size"])
         kwargs["replay_buffer_kwargs"] = {"handle_timeout_termination": True}
-    for key in ("n_steps", "batch_size", "n_epochs", "train_freq", "gradient_steps", "target_update_interval",
-                "learning_starts"):
+    for key in (
+        "n_steps",
+        "batch_size",
+        "n_epochs",
+        "train_freq",
+        "gradient_steps",
+        "target_update_interval",
+        "learning_starts",
+    ):
         if key in hyper:
             hyper[key] = int(hyper[key])
     return ALGORITHM_CLASSES[algorithm]("MultiInputPolicy", venv, **hyper, **kwargs)
@@ -99,7 +118,7 @@ def build_model(preset: dict[str, Any], venv: VecEnv, seed: int, tensorboard_log
 
 def extractors(model: BaseAlgorithm) -> dict[str, nn.Module]:
     """Every copy of the features extractor in ``model`` (online and target networks)."""
-    policy = model.policy
+    policy: Any = model.policy
     if isinstance(model, PPO):
         return {"policy": policy.features_extractor}
     if isinstance(model, DQN):
@@ -116,4 +135,3 @@ def freeze_extractor(model: BaseAlgorithm) -> int:
             p.requires_grad_(False)
             count += p.numel()
     return count
-

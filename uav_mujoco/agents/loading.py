@@ -4,6 +4,7 @@ A saved model is ``NAME.zip`` (SB3) plus, for algorithms trained under ``VecNorm
 ``NAME_vecnormalize.pkl`` beside it. A *policy folder* (``results/policies/<algo>/``) holds
 ``model.zip`` (+ ``model_vecnormalize.pkl``) and ``policy.json`` (algorithm, permutation, command).
 """
+
 from __future__ import annotations
 
 import json
@@ -47,8 +48,10 @@ def infer_algorithm(path: str | Path) -> str:
     for marker, algorithm in (("dqn", "dqn"), ("td3", "ddpg"), ("common.policies", "ppo")):
         if marker in module:
             return algorithm
-    raise ValueError(f"model={str(path)!r}: cannot tell its algorithm from policy module {module!r}; "
-                     f"pass the algorithm (one of {', '.join(ALGORITHM_CLASSES)})")
+    raise ValueError(
+        f"model={str(path)!r}: cannot tell its algorithm from policy module {module!r}; "
+        f"pass the algorithm (one of {', '.join(ALGORITHM_CLASSES)})"
+    )
 
 
 @dataclass
@@ -68,8 +71,10 @@ class LoadedModel:
 def _model_env(permutation: str, algorithm: str, meta: dict):
     from ..nav_env import make_env
     from ..sensor import MapConfig
-    return make_env(permutation, preset=algorithm, map=MapConfig(channels=tuple(meta["map_channels"])),
-                    **meta.get("env", {}))
+
+    return make_env(
+        permutation, preset=algorithm, map=MapConfig(channels=tuple(meta["map_channels"])), **meta.get("env", {})
+    )
 
 
 def env_meta(preset: dict) -> dict:
@@ -83,8 +88,9 @@ def resolve_model_path(path: str | Path) -> Path:
     if path.is_dir():
         path = path / MODEL_FILE
     if not path.exists():
-        raise ValueError(f"model={str(path)!r} is invalid: no such file (give a model .zip or a policy folder "
-                         f"holding {MODEL_FILE})")
+        raise ValueError(
+            f"model={str(path)!r} is invalid: no such file (give a model .zip or a policy folder holding {MODEL_FILE})"
+        )
     return path
 
 

@@ -1,4 +1,5 @@
 """Training curves in the manner of the paper's Figs. 2-10: one metric per figure, one line per permutation."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -16,6 +17,7 @@ METRICS = {
 def plot_curves(rows: list[dict], out_dir: str | Path, algorithm: str) -> list[Path]:
     """PNG per metric under ``out_dir``; ``rows`` are evaluation rows of one algorithm."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -64,13 +66,15 @@ def stage_spans(rows: list[dict]) -> dict[str, tuple[int, int]]:
     return spans
 
 
-def plot_run(results: dict[str, list[dict]], out_dir: str | Path, references: dict | None = None,
-             title: str = "") -> list[Path]:
+def plot_run(
+    results: dict[str, list[dict]], out_dir: str | Path, references: dict | None = None, title: str = ""
+) -> list[Path]:
     """One PNG per metric with every algorithm of a run (``run_<metric>.png``): rates on a fixed 0-1 axis,
     stage boundaries marked in each algorithm's colour with the permutation named, and where
     ``references`` ({permutation: {baseline: {metric: value}}}) are given, the baselines' levels over the
     stage's steps."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -86,8 +90,9 @@ def plot_run(results: dict[str, list[dict]], out_dir: str | Path, references: di
         for algorithm, rows in results.items():
             colour = ALGORITHM_COLOURS.get(algorithm)
             xs = [int(r["timesteps"]) for r in rows]
-            ax.plot(xs, [float(r[metric]) for r in rows], marker="o", markersize=3, color=colour,
-                    label=algorithm.upper())
+            ax.plot(
+                xs, [float(r[metric]) for r in rows], marker="o", markersize=3, color=colour, label=algorithm.upper()
+            )
             for perm, (lo, _) in list(stage_spans(rows).items())[1:]:
                 ax.axvline(lo, color=colour, linewidth=0.8, linestyle="--", alpha=0.6)
         for baseline, (colour, style) in REFERENCE_STYLES.items():
@@ -95,8 +100,15 @@ def plot_run(results: dict[str, list[dict]], out_dir: str | Path, references: di
             for perm, levels in (references or {}).items():
                 if perm in spans and baseline in levels and metric in levels[baseline]:
                     lo, hi = spans[perm]
-                    ax.hlines(float(levels[baseline][metric]), lo, hi, colors=colour, linestyles=style,
-                              linewidth=1.2, label=None if labelled else f"{baseline} (same episodes)")
+                    ax.hlines(
+                        float(levels[baseline][metric]),
+                        lo,
+                        hi,
+                        colors=colour,
+                        linestyles=style,  # type: ignore[arg-type]
+                        linewidth=1.2,
+                        label="_nolegend_" if labelled else f"{baseline} (same episodes)",
+                    )
                     labelled = True
         if metric != "mean_path_length":
             ax.set_ylim(-0.02, 1.08)

@@ -1,4 +1,5 @@
 """Hyperparameter presets (data files, one per algorithm) and their overrides from a CLI or a TOML file."""
+
 from __future__ import annotations
 
 import copy
@@ -86,27 +87,37 @@ def validate(preset: dict[str, Any]) -> None:
         raise ConfigError(f"algorithm={algorithm!r} is invalid: must be one of {', '.join(ALGORITHMS)}")
     mode = preset.get("action_mode")
     if mode not in ACTION_MODES[algorithm]:
-        raise ConfigError(f"action_mode={mode!r} does not fit {algorithm}: it takes "
-                          f"{' or '.join(repr(m) for m in ACTION_MODES[algorithm])}")
+        raise ConfigError(
+            f"action_mode={mode!r} does not fit {algorithm}: it takes "
+            f"{' or '.join(repr(m) for m in ACTION_MODES[algorithm])}"
+        )
     from ..rewards import REWARD_PRESETS
+
     if preset.get("reward") not in REWARD_PRESETS:
         raise ConfigError(f"reward={preset.get('reward')!r} is invalid: must be one of {', '.join(REWARD_PRESETS)}")
     from ..sensor import MAP_CHANNELS, MapConfig
+
     channels = preset.get("map_channels", ["occupancy"])
     if not isinstance(channels, (list, tuple)):
-        raise ConfigError(f"map_channels={channels!r} is invalid: must be a list of channels from "
-                          f"{', '.join(MAP_CHANNELS)}")
+        raise ConfigError(
+            f"map_channels={channels!r} is invalid: must be a list of channels from {', '.join(MAP_CHANNELS)}"
+        )
     MapConfig(channels=tuple(channels))  # the map's own check: known, distinct, non-empty
     env = preset.get(ENV_TABLE, {})
     from ..env_config import EnvConfig
+
     fixed = sorted(set(env) & set(ENV_FIXED))
     if fixed:
-        raise ConfigError(f"env.{fixed[0]} is invalid in a preset: it is set by the preset's own keys "
-                          f"(permutation, map_channels, reward, action_mode)")
+        raise ConfigError(
+            f"env.{fixed[0]} is invalid in a preset: it is set by the preset's own keys "
+            f"(permutation, map_channels, reward, action_mode)"
+        )
     unknown = sorted(set(env) - set(EnvConfig.__dataclass_fields__))
     if unknown:
-        raise ConfigError(f"env.{unknown[0]} is invalid: valid EnvConfig fields are "
-                          f"{', '.join(sorted(set(EnvConfig.__dataclass_fields__) - set(ENV_FIXED)))}")
+        raise ConfigError(
+            f"env.{unknown[0]} is invalid: valid EnvConfig fields are "
+            f"{', '.join(sorted(set(EnvConfig.__dataclass_fields__) - set(ENV_FIXED)))}"
+        )
     EnvConfig(action_mode=mode, **env)  # the config's own checks name the field and the allowed values
     n_envs = preset.get("n_envs")
     if isinstance(n_envs, bool) or not isinstance(n_envs, int) or n_envs < 1:

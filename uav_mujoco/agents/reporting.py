@@ -4,6 +4,7 @@ evaluation, a summary line per stage and a table at the end.
 Lines are plain text written through ``tqdm.write`` (they do not break a live bar); a bar is drawn only
 on a terminal, so a log file holds just the lines.
 """
+
 from __future__ import annotations
 
 import sys
@@ -22,10 +23,12 @@ def stage_label(algorithm: str, permutation: str, k: int, n_stages: int) -> str:
 
 def evaluation_line(label: str, row: dict, budget: int, best: float) -> str:
     """One evaluation: stage steps of the budget, success (and the stage's best), collisions, SPL."""
-    return (f"{label} step {int(row['stage_timesteps']):,}/{budget:,}: success {_rate(row, 'success_rate')} "
-            f"(best {best:.2f}), collisions {_rate(row, 'static_collision_rate')} static / "
-            f"{_rate(row, 'dynamic_collision_rate')} dynamic, timeouts {_rate(row, 'timeout_rate')}, "
-            f"SPL {_rate(row, 'spl')}")
+    return (
+        f"{label} step {int(row['stage_timesteps']):,}/{budget:,}: success {_rate(row, 'success_rate')} "
+        f"(best {best:.2f}), collisions {_rate(row, 'static_collision_rate')} static / "
+        f"{_rate(row, 'dynamic_collision_rate')} dynamic, timeouts {_rate(row, 'timeout_rate')}, "
+        f"SPL {_rate(row, 'spl')}"
+    )
 
 
 def _duration(seconds: float) -> str:
@@ -40,8 +43,10 @@ def _duration(seconds: float) -> str:
 
 
 def stage_line(label: str, row: dict, best: float, seconds: float, reason: str) -> str:
-    return (f"{label} done ({reason}) after {int(row['stage_timesteps']):,} steps in {_duration(seconds)}: "
-            f"final success {_rate(row, 'success_rate')}, best {best:.2f}, SPL {_rate(row, 'spl')}")
+    return (
+        f"{label} done ({reason}) after {int(row['stage_timesteps']):,} steps in {_duration(seconds)}: "
+        f"final success {_rate(row, 'success_rate')}, best {best:.2f}, SPL {_rate(row, 'spl')}"
+    )
 
 
 def stage_rows(rows: list[dict]) -> list[tuple[dict, float]]:
@@ -64,9 +69,19 @@ def results_table(results: dict[str, list[dict]]) -> str:
     for algorithm, rows in results.items():
         for row, seconds in stage_rows(rows):
             best = max(float(r["success_rate"]) for r in rows if int(r["stage"]) == int(row["stage"]))
-            lines.append((algorithm, f"{int(row['stage'])} {row['permutation']}", _rate(row, "success_rate"),
-                          f"{best:.2f}", _rate(row, "static_collision_rate"), _rate(row, "dynamic_collision_rate"),
-                          _rate(row, "spl"), f"{int(row['stage_timesteps']):,}", _duration(seconds)))
+            lines.append(
+                (
+                    algorithm,
+                    f"{int(row['stage'])} {row['permutation']}",
+                    _rate(row, "success_rate"),
+                    f"{best:.2f}",
+                    _rate(row, "static_collision_rate"),
+                    _rate(row, "dynamic_collision_rate"),
+                    _rate(row, "spl"),
+                    f"{int(row['stage_timesteps']):,}",
+                    _duration(seconds),
+                )
+            )
     widths = [max(len(line[i]) for line in lines) for i in range(len(head))]
     text = ["  ".join(cell.ljust(w) for cell, w in zip(line, widths)).rstrip() for line in lines]
     text.insert(1, "  ".join("-" * w for w in widths))
@@ -93,8 +108,16 @@ class Reporter:
         self.line(f"{label} start: {budget:,} steps budget" + (f", resumed at {done:,}" if done else ""))
         if self.bar_enabled:
             # disable=None: drawn on a terminal only, so a log file keeps plain lines
-            self._bar = tqdm(total=budget, initial=done, desc=label, unit="step", disable=None,
-                             file=self._out(), dynamic_ncols=True, mininterval=1.0)
+            self._bar = tqdm(
+                total=budget,
+                initial=done,
+                desc=label,
+                unit="step",
+                disable=None,
+                file=self._out(),
+                dynamic_ncols=True,
+                mininterval=1.0,
+            )
 
     def advance(self, stage_steps: int) -> None:
         if self._bar is not None and not self._bar.disable:

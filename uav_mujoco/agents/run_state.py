@@ -8,6 +8,7 @@ leaves the previous point in force: its rows are kept, later rows and the orphan
 dropped on resume, and the evaluation is redone. The last two points are kept, so an unreadable latest
 checkpoint falls back to the one before (with a warning naming the file).
 """
+
 from __future__ import annotations
 
 import csv
@@ -22,10 +23,26 @@ from ..atomic import write_bytes_atomic
 from ..errors import ConfigError
 from .loading import vecnormalize_path
 
-EVAL_COLUMNS = ["algorithm", "stage", "permutation", "timesteps", "stage_timesteps", "wall_time", "episodes",
-                "success_rate", "collision_rate", "static_collision_rate", "dynamic_collision_rate",
-                "timeout_rate", "mean_path_length", "mean_success_path_length", "mean_optimal_length", "spl",
-                "mean_return", "mean_steps"]
+EVAL_COLUMNS = [
+    "algorithm",
+    "stage",
+    "permutation",
+    "timesteps",
+    "stage_timesteps",
+    "wall_time",
+    "episodes",
+    "success_rate",
+    "collision_rate",
+    "static_collision_rate",
+    "dynamic_collision_rate",
+    "timeout_rate",
+    "mean_path_length",
+    "mean_success_path_length",
+    "mean_optimal_length",
+    "spl",
+    "mean_return",
+    "mean_steps",
+]
 STATE_VERSION = 2
 KEEP_POINTS = 2
 
@@ -73,11 +90,13 @@ class RunState:
             points = [Point(**p) for p in raw.pop("points", [])]
             state = cls(**raw, points=points)
         except (json.JSONDecodeError, TypeError) as error:
-            raise RunFolderError(f"{path} is unreadable ({error}): the run cannot be resumed safely; restore the "
-                                 f"file or start a new run") from None
+            raise RunFolderError(
+                f"{path} is unreadable ({error}): the run cannot be resumed safely; restore the file or start a new run"
+            ) from None
         if state.version != STATE_VERSION:
-            raise RunFolderError(f"{path} has state version {state.version}, this trainer writes {STATE_VERSION}: "
-                                 f"start a new run")
+            raise RunFolderError(
+                f"{path} has state version {state.version}, this trainer writes {STATE_VERSION}: start a new run"
+            )
         return state
 
 
@@ -111,13 +130,16 @@ class Progress:
             raise RunFolderError(
                 f"{self.folder} holds evaluations or checkpoints but no state.json, so where the run stopped is "
                 f"unknown: restore state.json, or move {self.eval_path.name} and checkpoints/ away to restart "
-                f"this algorithm from scratch")
+                f"this algorithm from scratch"
+            )
         else:
             self.state = RunState()
         if len(rows) < self.state.rows:
-            raise RunFolderError(f"{self.eval_path} holds {len(rows)} rows but state.json records {self.state.rows}: "
-                                 f"the file was edited or lost; restore it or start a new run")
-        self.rows = rows[:self.state.rows]  # rows after the last commit are redone
+            raise RunFolderError(
+                f"{self.eval_path} holds {len(rows)} rows but state.json records {self.state.rows}: "
+                f"the file was edited or lost; restore it or start a new run"
+            )
+        self.rows = rows[: self.state.rows]  # rows after the last commit are redone
         self._segment_start = time.time()
         self._wall_base = self.state.wall_time
 
@@ -141,20 +163,27 @@ class Progress:
             try:
                 model = load(path)
             except Exception as error:  # a truncated or corrupt zip: fall back to the previous point
-                warnings.warn(f"checkpoint {path} is unreadable ({type(error).__name__}: {error}); "
-                              f"falling back to the previous one", RuntimeWarning, stacklevel=2)
+                warnings.warn(
+                    f"checkpoint {path} is unreadable ({type(error).__name__}: {error}); "
+                    f"falling back to the previous one",
+                    RuntimeWarning,
+                    stacklevel=2,
+                )
                 continue
             self._restore(point)
             return model
         if self.state.points:
-            warnings.warn(f"no readable checkpoint for stage {self.state.current + 1}: it restarts from its "
-                          f"beginning", RuntimeWarning, stacklevel=2)
-        self.rows = self.rows[:self.state.stage_rows]
+            warnings.warn(
+                f"no readable checkpoint for stage {self.state.current + 1}: it restarts from its beginning",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+        self.rows = self.rows[: self.state.stage_rows]
         return None
 
     def _restore(self, point: Point) -> None:
         s = self.state
-        self.rows = self.rows[:point.rows]
+        self.rows = self.rows[: point.rows]
         s.rows, s.best, s.next_eval = point.rows, dict(point.best), point.next_eval
         s.wall_time = self._wall_base = point.wall_time
         self._segment_start = time.time()
@@ -168,8 +197,9 @@ class Progress:
         write_rows(self.eval_path, self.rows)
         s = self.state
         s.rows, s.next_eval, s.wall_time = len(self.rows), next_eval, self.wall_time()
-        s.points = (s.points + [Point(name, timesteps, len(self.rows), dict(s.best), s.wall_time, next_eval)]
-                    )[-KEEP_POINTS:]
+        s.points = (s.points + [Point(name, timesteps, len(self.rows), dict(s.best), s.wall_time, next_eval)])[
+            -KEEP_POINTS:
+        ]
         self._commit()
         self._remove_orphans()
 
