@@ -5,7 +5,8 @@
 
 Previews of the three scene kinds (seed 0, the UAV at the free point nearest the arena's centre) and
 one-episode gifs of the A* follower and of each committed policy in results/policies/, on episode seeds
-outside training and the trainer's evaluation: smooth (real time), captioned, the outcome on the last frame. Every other tool writes under outputs/ by default.
+outside training and the trainer's evaluation: smooth (real time), captioned, the outcome on the last
+frame. Every other tool writes under outputs/ by default.
 """
 
 from __future__ import annotations
