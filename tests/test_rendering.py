@@ -98,27 +98,9 @@ def test_video_reads_back_with_the_expected_frame_count(tmp_path):
 
 
 def test_record_cli_writes_videos_and_a_sheet(tmp_path):
-    result = subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / "training" / "record.py"),
-            "--policy",
-            "astar",
-            "--permutation",
-            "perm2",
-            "--episodes",
-            "1",
-            "--width",
-            "320",
-            "--height",
-            "240",
-            "--out-dir",
-            str(tmp_path),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    args = "--policy astar --permutation perm2 --episodes 1 --width 320 --height 240".split()
+    command = [sys.executable, str(ROOT / "training" / "record.py"), *args, "--out-dir", str(tmp_path)]
+    result = subprocess.run(command, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr[-2000:]
     assert (tmp_path / "astar_perm2_ep0.mp4").stat().st_size > 1000
     assert (tmp_path / "astar_perm2_sheet.png").exists()

@@ -130,6 +130,9 @@ def test_reports_in_a_log_file_are_plain_lines():
     assert len(lines) == 2 and "\r" not in out.getvalue()
 
 
+RECORD_DEFAULTS_SMALL = "--policy astar --permutation perm2 --episodes 1 --width 160 --height 120 --gif".split()
+
+
 def _git_ignored(path: str) -> bool:
     return subprocess.run(["git", "check-ignore", "-q", path], cwd=ROOT).returncode == 0
 
@@ -140,21 +143,7 @@ def test_readme_commands_with_defaults_write_only_git_ignored_files(tmp_path):
     repository root: every file they write lies under a path the repository ignores."""
     commands = [
         [sys.executable, "-m", "uav_mujoco.preview", "--kind", "static", "--width", "160", "--height", "120"],
-        [
-            sys.executable,
-            str(ROOT / "training" / "record.py"),
-            "--policy",
-            "astar",
-            "--permutation",
-            "perm2",
-            "--episodes",
-            "1",
-            "--width",
-            "160",
-            "--height",
-            "120",
-            "--gif",
-        ],
+        [sys.executable, str(ROOT / "training" / "record.py"), *RECORD_DEFAULTS_SMALL],
         [sys.executable, "-m", "uav_mujoco.export", "--uav", "--out", "outputs/my_uav/"],
     ]
     for command in commands:

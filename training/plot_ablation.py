@@ -37,32 +37,15 @@ def main(argv: list[str] | None = None) -> int:
     curriculum, direct = _rows(args.curriculum), _rows(args.direct)
     last = curriculum[-1]["permutation"]
     fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=100)
-    xs = [int(r["timesteps"]) for r in curriculum]
-    ax.plot(
-        xs,
-        [float(r["success_rate"]) for r in curriculum],
-        color="0.7",
-        marker="o",
-        markersize=2,
-        label="curriculum, on each stage's permutation",
-    )
     on_last = [r for r in curriculum if r["permutation"] == last]
-    ax.plot(
-        [int(r["timesteps"]) for r in on_last],
-        [float(r["success_rate"]) for r in on_last],
-        color="C0",
-        marker="o",
-        markersize=4,
-        label=f"curriculum, on {last}",
+    lines = (
+        (curriculum, "0.7", "o", 2, "curriculum, on each stage's permutation"),
+        (on_last, "C0", "o", 4, f"curriculum, on {last}"),
+        (direct, "C3", "s", 3, f"{direct[0]['permutation']} from the start"),
     )
-    ax.plot(
-        [int(r["timesteps"]) for r in direct],
-        [float(r["success_rate"]) for r in direct],
-        color="C3",
-        marker="s",
-        markersize=3,
-        label=f"{direct[0]['permutation']} from the start",
-    )
+    for rows, colour, marker, size, label in lines:
+        xs, ys = [int(r["timesteps"]) for r in rows], [float(r["success_rate"]) for r in rows]
+        ax.plot(xs, ys, color=colour, marker=marker, markersize=size, label=label)
     ax.set_ylim(-0.02, 1.02)
     ax.set_xlabel("total environment steps")
     ax.set_ylabel("evaluation success rate (20 episodes)")

@@ -217,10 +217,7 @@ class UavNavEnv(gym.Env):
         return "dynamic" if (kinds == KIND_DYNAMIC).any() else "static"
 
     def _observation(self) -> dict[str, np.ndarray]:
-        obs = {
-            "map": self.sensor.observe(self.data),
-            "goal": (self.episode.goal - self.position).astype(np.float32),
-        }
+        obs = {"map": self.sensor.observe(self.data), "goal": (self.episode.goal - self.position).astype(np.float32)}
         if self.config.observe_velocity:
             obs["velocity"] = self.velocity.astype(np.float32)
         if self.config.observe_offset:

@@ -39,16 +39,22 @@ def plot_curves(rows: list[dict], out_dir: str | Path, algorithm: str) -> list[P
         ax.set_xlabel("environment steps (dashed: a new stage begins)")
         ax.set_ylabel(label)
         ax.set_title(f"{algorithm.upper()}: {label.lower()} during training")
-        ax.grid(alpha=0.3)
-        if stages:
-            ax.legend(fontsize=8)
-        fig.tight_layout()
-        path = out_dir / f"{algorithm}_{metric}.png"
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, format="png")
-        plt.close(fig)
-        written.append(path)
+        written.append(_finish(fig, ax, out_dir / f"{algorithm}_{metric}.png", legend=bool(stages)))
     return written
+
+
+def _finish(fig, ax, path: Path, legend: bool = True) -> Path:
+    """Grid, legend and layout; the PNG written atomically; the figure closed."""
+    import matplotlib.pyplot as plt
+
+    ax.grid(alpha=0.3)
+    if legend:
+        ax.legend(fontsize=8, loc="best")
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
+    plt.close(fig)
+    return path
 
 
 ALGORITHM_COLOURS = {"ppo": "tab:blue", "dqn": "tab:orange", "ddpg": "tab:green"}
@@ -118,12 +124,5 @@ def plot_run(
         ax.set_xlabel("environment steps (dashed verticals: a new stage begins)")
         ax.set_ylabel(label)
         ax.set_title(f"{label} on held-out episodes{(' - ' + title) if title else ''}", pad=14)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, loc="best")
-        fig.tight_layout()
-        path = out_dir / f"run_{metric}.png"
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, format="png")
-        plt.close(fig)
-        written.append(path)
+        written.append(_finish(fig, ax, out_dir / f"run_{metric}.png"))
     return written
