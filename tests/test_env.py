@@ -210,7 +210,7 @@ def test_continuous_actions_are_clipped_and_nan_raises():
     assert env.data.ctrl[0] == pytest.approx(env.config.scene.uav.max_speed)
     with pytest.raises(ValueError, match="NaN or infinity"):
         env.step(np.array([np.nan, 0.0, 0.0]))
-    with pytest.raises(ValueError, match="3 numbers"):
+    with pytest.raises(ValueError, match="3 finite numbers"):
         env.step(np.zeros(2))
 
 

@@ -92,6 +92,38 @@ def test_command_speed_scales_the_continuous_action_and_is_checked():
         UavNavEnv(permutation="perm1", preset="ddpg", command_speed=0)
 
 
+def test_waypoint_moves_land_at_rest_on_p_plus_u_voxels():
+    env = UavNavEnv(permutation="perm1", action_mode="waypoint")
+    assert env.config.period == pytest.approx(0.4) and env.action_space.shape == (3,)
+    env.reset(seed=0)
+    rng = np.random.default_rng(3)
+    worst_error = worst_speed = 0.0
+    for _ in range(60):
+        u = rng.uniform(-1.2, 1.2, 3)  # out-of-range components are clipped to [-1, 1]
+        before = env.position.copy()
+        _, _, terminated, truncated, info = env.step(u)
+        if terminated or truncated:
+            break
+        target = before + np.clip(u, -1, 1) * env.config.scene.voxel_size
+        worst_error = max(worst_error, float(np.abs(env.position - target).max()))
+        worst_speed = max(worst_speed, float(np.linalg.norm(env.velocity)))
+    assert worst_error < 0.03 and worst_speed < 0.1, (worst_error, worst_speed)
+    env.reset(seed=1)
+    with pytest.raises(ValueError, match="waypoint modes take 3 finite numbers"):
+        env.step(np.array([np.nan, 0, 0]))
+
+
+@pytest.mark.parametrize("mode, overrides", [("waypoint", {}), ("continuous", {"command_speed": 2.5})])
+def test_the_astar_follower_flies_every_box_mode(mode, overrides):
+    from uav_mujoco.baselines import make_baseline
+    from uav_mujoco.policies import fly_episode
+
+    env = gym.wrappers.TimeLimit(UavNavEnv(permutation="perm2", action_mode=mode, **overrides), 100)
+    follower = make_baseline("astar", env)
+    wins = sum(fly_episode(env, follower, seed, follower.reset)[0]["is_success"] for seed in range(10))
+    assert wins >= 9
+
+
 def test_offset_observation_locates_the_uav_inside_its_voxel():
     assert "offset" not in UavNavEnv(permutation="perm1").observation_space.spaces
     env = UavNavEnv(permutation="perm2", preset="ddpg", observe_offset=True)
@@ -202,7 +234,7 @@ def test_integer_discrete_actions_are_taken(action):
 def test_bad_continuous_actions_are_refused(action):
     env = UavNavEnv(permutation="perm1", action_mode="continuous")
     env.reset(seed=0)
-    with pytest.raises(ValueError, match=r"action=.* is invalid: .*3 numbers"):
+    with pytest.raises(ValueError, match=r"action=.* is invalid: .*3 finite numbers"):
         env.step(action)
 
 

@@ -1,11 +1,14 @@
-"""Action modes: Discrete(27) Moore-neighbourhood moves (Eq. 1) or a continuous velocity command.
+"""Action modes: Discrete(27) Moore-neighbourhood moves (Eq. 1), a continuous velocity command, or a
+continuous waypoint move (Eq. 1 with a continuous dP).
 
 Discrete index a maps to the direction ``DIRECTIONS[a]`` = (dx, dy, dz) with each component in
 {-1, 0, 1}: a = 9 * (dx + 1) + 3 * (dy + 1) + (dz + 1), so a = 13 is (0, 0, 0), hover. As Eq. 1's
 P_{t+1} = P_t + dP, the target is the centre of the voxel the UAV is in plus dP voxels; the velocity
 servos fly a rest-to-rest minimum-jerk trajectory there (``moves``), so every step ends on the target
 voxel centre, at rest. A continuous action u in [-1, 1]^3 is a velocity command u * max_speed held for
-the step; out-of-range values are clipped to the box, non-finite or non-numeric ones raise.
+the step; out-of-range values are clipped to the box, non-finite or non-numeric ones raise. A waypoint
+action u in [-1, 1]^3 is Eq. 1 with a continuous increment: P_{t+1} = P_t + u * voxel size, flown
+rest-to-rest like a discrete move (so it needs no velocity in the observation).
 
 Each mode is a small object with the same three parts: ``space``, ``command(action)`` (the validated,
 normalised command, also the unit of the step-cost reward term) and the controller pair
@@ -24,8 +27,8 @@ import numpy as np
 from .grid import VoxelGrid
 from .moves import MoveTrajectory
 
-DISCRETE, CONTINUOUS = "discrete", "continuous"
-MODE_NAMES = (DISCRETE, CONTINUOUS)
+DISCRETE, CONTINUOUS, WAYPOINT = "discrete", "continuous", "waypoint"
+MODE_NAMES = (DISCRETE, CONTINUOUS, WAYPOINT)
 DIRECTIONS = np.array(list(itertools.product((-1, 0, 1), repeat=3)), dtype=np.float64)
 HOVER = 13
 """Index of (0, 0, 0): hold the centre of the current voxel."""
@@ -54,7 +57,7 @@ def discrete_index(action) -> int:
 
 def continuous_vector(action) -> np.ndarray:
     """``action`` as 3 finite float64 values; ValueError for strings, bools, None, NaN or another size."""
-    allowed = "the continuous mode takes 3 numbers (vx, vy, vz), finite, in [-1, 1]"
+    allowed = "the continuous and waypoint modes take 3 finite numbers in [-1, 1]"
     arr = np.asarray(action) if not isinstance(action, (str, bytes)) else None
     if (
         arr is None
@@ -89,6 +92,9 @@ class DiscreteMoves:
 
     def begin(self, command: np.ndarray, position: np.ndarray, velocity: np.ndarray, times: np.ndarray) -> None:
         self.target = self.grid.centre_of(self.grid.index_of(position) + command.astype(int))
+        self._plan(position, velocity, times)
+
+    def _plan(self, position: np.ndarray, velocity: np.ndarray, times: np.ndarray) -> None:
         ref_pos, ref_vel, ref_acc = MoveTrajectory(position, velocity, self.target, self.move_time).at(times)
         # the feedback-free part of the command, per substep (see control)
         self._feed = ref_vel + self.servo_lag * ref_acc + self.gain * ref_pos
@@ -120,7 +126,20 @@ class VelocityCommand:
         return self._velocity
 
 
-ActionMode = DiscreteMoves | VelocityCommand
+class WaypointMoves(DiscreteMoves):
+    """u in [-1, 1]^3: a rest-to-rest move to P + u * voxel size (Eq. 1 with a continuous increment)."""
+
+    name = WAYPOINT
+
+    def command(self, action) -> np.ndarray:
+        return np.clip(continuous_vector(action), -1.0, 1.0)
+
+    def begin(self, command: np.ndarray, position: np.ndarray, velocity: np.ndarray, times: np.ndarray) -> None:
+        self.target = position + command * self.grid.voxel
+        self._plan(position, velocity, times)
+
+
+ActionMode = DiscreteMoves | VelocityCommand | WaypointMoves
 
 
 def action_space(mode: str) -> gym.Space:

@@ -31,8 +31,7 @@ class GreedyPolicy:
         if cfg.action_mode == DISCRETE:
             step = np.where(np.abs(goal) > cfg.scene.voxel_size / 2, np.sign(goal), 0).astype(int)
             return direction_index(step)
-        gain = 1.0 / (cfg.scene.uav.max_speed * cfg.period)
-        return np.clip(goal * gain, -1, 1).astype(np.float32)
+        return np.clip(goal / cfg.action_reach, -1, 1).astype(np.float32)
 
 
 class LocalAStarPolicy:

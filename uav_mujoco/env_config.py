@@ -10,7 +10,7 @@ from .rewards import RewardConfig
 from .scene_config import SceneConfig
 from .sensor import MapConfig
 
-DEFAULT_PERIODS = {"discrete": 0.4, "continuous": 0.2}
+DEFAULT_PERIODS = {"discrete": 0.4, "continuous": 0.2, "waypoint": 0.4}
 """Seconds per step by action mode. A discrete move of one voxel (0.5 m per axis) must start and end at
 rest: with the default 3 g force limit a minimum-jerk move needs about 0.32 s, plus time to settle."""
 MAX_CONTROL_PERIOD = 5.0
@@ -27,7 +27,8 @@ class EnvConfig:
     map: MapConfig = field(default_factory=MapConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)
     action_mode: str = "discrete"
-    """'discrete' (Discrete(27), DQN and PPO) or 'continuous' (Box(-1, 1, (3,)), DDPG)."""
+    """'discrete' (Discrete(27), DQN and PPO), 'continuous' (Box(-1, 1, (3,)) velocity command, DDPG) or
+    'waypoint' (Box(-1, 1, (3,)): a rest-to-rest move of u voxels per axis, Eq. 1 with a continuous dP)."""
     target_distance: float = 4.0
     """Straight-line start-goal distance in m (Table III: 4 or 7)."""
     distance_tolerance: float = 0.25
@@ -43,10 +44,10 @@ class EnvConfig:
     (``DEFAULT_PERIODS``: 0.4 s for a discrete move, 0.2 s for a continuous velocity command). See
     ``period`` for the resolved value."""
     move_share: float = 0.8
-    """Discrete mode: share of the step in which the minimum-jerk move to the target voxel centre is
-    flown; the rest of the step holds the target (it settles the servo lag)."""
+    """Discrete and waypoint modes: share of the step in which the minimum-jerk move to the target is flown;
+    the rest of the step holds the target (it settles the servo lag)."""
     position_gain: float = 5.0
-    """Discrete mode: proportional correction toward the reference position, in 1/s, added to the
+    """Discrete and waypoint modes: proportional correction toward the reference position, in 1/s, added to the
     reference velocity (see ``actions.DiscreteMoves.control``)."""
     command_speed: float | None = None
     """Continuous mode: the velocity in m/s per axis that an action component of 1 commands; None takes the
@@ -139,6 +140,13 @@ class EnvConfig:
     def speed_scale(self) -> float:
         """Continuous mode: m/s per unit of action (``command_speed`` or the UAV's max_speed)."""
         return self.scene.uav.max_speed if self.command_speed is None else float(self.command_speed)
+
+    @property
+    def action_reach(self) -> float:
+        """Box modes: metres per axis that an action component of 1 moves the UAV in one step."""
+        if self.action_mode == "waypoint":
+            return float(self.scene.voxel_size)
+        return self.speed_scale * self.period
 
     @property
     def substeps(self) -> int:

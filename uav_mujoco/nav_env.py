@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 
 from . import rewards
-from .actions import DISCRETE, ActionMode, DiscreteMoves, VelocityCommand, action_space
+from .actions import DISCRETE, WAYPOINT, ActionMode, DiscreteMoves, VelocityCommand, WaypointMoves, action_space
 from .env_config import EnvConfig, permutation_config
 from .errors import ConfigError
 from .gl import fast_render_flags, make_renderer
@@ -279,8 +279,9 @@ less than the 0.4 m contact distance of a mover and the UAV, so it cannot pass t
 def make_action_mode(config: EnvConfig, grid) -> ActionMode:
     """The controller of ``config.action_mode`` on ``grid``, with the UAV's limits."""
     uav = config.scene.uav
-    if config.action_mode == DISCRETE:
-        return DiscreteMoves(grid, config.move_time, config.position_gain, servo_lag=uav.mass / uav.velocity_gain)
+    if config.action_mode in (DISCRETE, WAYPOINT):
+        kind = DiscreteMoves if config.action_mode == DISCRETE else WaypointMoves
+        return kind(grid, config.move_time, config.position_gain, servo_lag=uav.mass / uav.velocity_gain)
     return VelocityCommand(config.speed_scale)
 
 

@@ -72,5 +72,4 @@ class AStarFollower:
         ):
             self._next += 1
         delta = self._waypoints[self._next] - position
-        gain = 1.0 / (env.config.scene.uav.max_speed * env.config.period)
-        return np.clip(delta * gain, -1, 1).astype(np.float32)
+        return np.clip(delta / env.config.action_reach, -1, 1).astype(np.float32)

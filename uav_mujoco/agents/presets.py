@@ -10,7 +10,7 @@ from typing import Any
 from ..errors import ConfigError
 
 ALGORITHMS = ("ppo", "dqn", "ddpg")
-ACTION_MODES = {"ppo": ("discrete", "continuous"), "dqn": ("discrete",), "ddpg": ("continuous",)}
+ACTION_MODES = {"ppo": ("discrete", "continuous", "waypoint"), "dqn": ("discrete",), "ddpg": ("continuous", "waypoint")}
 
 
 ENV_TABLE = "env"
