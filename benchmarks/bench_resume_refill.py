@@ -51,10 +51,10 @@ def run(folder: Path, steps: int, eval_freq: int, interrupt_at: int | None) -> f
     start = time.time()
     curriculum.StageCallback._on_step = on_step
     try:
-        AlgorithmRun(config, "dqn", folder, progress_bar=False).run()
+        AlgorithmRun(config, "dqn", folder).run()
     except Interrupt:
         curriculum.StageCallback._on_step = original
-        AlgorithmRun(config, "dqn", folder, progress_bar=False).run()  # resume: empty replay buffer
+        AlgorithmRun(config, "dqn", folder).run()  # resume: empty replay buffer
     finally:
         curriculum.StageCallback._on_step = original
     return time.time() - start

@@ -51,7 +51,7 @@ def _steps(folder: Path) -> list[tuple[int, int]]:
 
 
 def _run(config, folder) -> None:
-    AlgorithmRun(config, "dqn", folder, progress_bar=False).run()
+    AlgorithmRun(config, "dqn", folder).run()
 
 
 @pytest.fixture(scope="module")
