@@ -54,16 +54,18 @@ def run_trial(config: dict) -> None:
     log.parent.mkdir(parents=True, exist_ok=True)
     env = dict(os.environ, OMP_NUM_THREADS="1", OMP_WAIT_POLICY="PASSIVE")
     with open(log, "a") as out:
-        code = subprocess.run([sys.executable, str(SCRIPT), *args], stdout=out, stderr=subprocess.STDOUT,
-                              env=env, cwd=ROOT).returncode
+        code = subprocess.run(
+            [sys.executable, str(SCRIPT), *args], stdout=out, stderr=subprocess.STDOUT, env=env, cwd=ROOT
+        ).returncode
     if code != 0:
         raise RuntimeError(f"trial {trial['name']} failed (exit {code}); its output is in {log}")
     tune.report(final_metrics(run_dir, trial["algorithm"]))
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="sweep.py", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog="sweep.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument("sweep", nargs="?", type=Path, help="a sweep TOML file (see uav_mujoco/agents/sweep_config.py)")
     p.add_argument("--out", type=Path, help="sweep folder (default runs/sweeps/<name>)")
     p.add_argument("--resume", type=Path, metavar="SWEEP", help="continue the sweep in this folder")
@@ -112,8 +114,10 @@ def main(argv: list[str] | None = None) -> int:
     folder.mkdir(parents=True, exist_ok=True)
     if args.resume is None:
         write_bytes_atomic(folder / "sweep.json", json.dumps(sweep.to_dict(), indent=2).encode())
-    trials = [{"name": t.name, "algorithm": t.algorithm, "args": sweep.command(t, folder / "trials" / t.name)}
-              for t in sweep.trials()]
+    trials = [
+        {"name": t.name, "algorithm": t.algorithm, "args": sweep.command(t, folder / "trials" / t.name)}
+        for t in sweep.trials()
+    ]
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
     ray.init(address=args.address, include_dashboard=False, log_to_driver=False, configure_logging=False)
     concurrent = args.max_concurrent or sweep.max_concurrent or max(1, int(ray.cluster_resources().get("CPU", 1)))
@@ -126,8 +130,9 @@ def main(argv: list[str] | None = None) -> int:
             trainable,
             param_space={"trial": tune.grid_search(trials), "sweep_dir": str(folder)},
             tune_config=tune.TuneConfig(max_concurrent_trials=concurrent),
-            run_config=tune.RunConfig(name=TUNE_NAME, storage_path=str(folder), verbose=1,
-                                      failure_config=tune.FailureConfig(max_failures=1)),
+            run_config=tune.RunConfig(
+                name=TUNE_NAME, storage_path=str(folder), verbose=1, failure_config=tune.FailureConfig(max_failures=1)
+            ),
         )
     print(f"sweep {sweep.name}: {len(trials)} trials, {concurrent} at once, folder {folder}", flush=True)
     results = tuner.fit()

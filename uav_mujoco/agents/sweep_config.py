@@ -31,8 +31,19 @@ from ..errors import ConfigError
 from .presets import ALGORITHMS, VARIANTS, parse_assignment
 
 NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
-FIELDS = ("name", "algorithms", "presets", "seeds", "stages", "steps_per_stage", "advance_threshold", "eval_freq",
-          "eval_episodes", "overrides", "max_concurrent")
+FIELDS = (
+    "name",
+    "algorithms",
+    "presets",
+    "seeds",
+    "stages",
+    "steps_per_stage",
+    "advance_threshold",
+    "eval_freq",
+    "eval_episodes",
+    "overrides",
+    "max_concurrent",
+)
 
 
 def _fail(field_name: str, value: Any, allowed: str) -> None:
@@ -104,10 +115,28 @@ class SweepConfig:
 
     def command(self, trial: Trial, run_dir: Path) -> list[str]:
         """The run_curriculum.py arguments of ``trial`` (a new run in ``run_dir``)."""
-        args = ["--algo", trial.algorithm, "--preset", trial.preset, "--seed", str(trial.seed),
-                "--stages", ",".join(self.stages), "--steps-per-stage", str(self.steps_per_stage),
-                "--eval-freq", str(self.eval_freq), "--eval-episodes", str(self.eval_episodes),
-                "--run-dir", str(run_dir), "--no-progress", "--no-video", "--torch-threads", "1"]
+        args = [
+            "--algo",
+            trial.algorithm,
+            "--preset",
+            trial.preset,
+            "--seed",
+            str(trial.seed),
+            "--stages",
+            ",".join(self.stages),
+            "--steps-per-stage",
+            str(self.steps_per_stage),
+            "--eval-freq",
+            str(self.eval_freq),
+            "--eval-episodes",
+            str(self.eval_episodes),
+            "--run-dir",
+            str(run_dir),
+            "--no-progress",
+            "--no-video",
+            "--torch-threads",
+            "1",
+        ]
         if self.advance_threshold is not None:
             args += ["--advance-threshold", str(self.advance_threshold)]
         for text in self.overrides[trial.override]:
@@ -116,7 +145,8 @@ class SweepConfig:
 
     def to_dict(self) -> dict[str, Any]:
         return {name: (list(v) if isinstance(v, tuple) else v) for name, v in self.__dict__.items()} | {
-            "overrides": {k: list(v) for k, v in self.overrides.items()}}
+            "overrides": {k: list(v) for k, v in self.overrides.items()}
+        }
 
 
 def _check_list(name: str, values: Any, allowed: tuple[str, ...]) -> None:

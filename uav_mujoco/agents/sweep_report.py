@@ -33,7 +33,7 @@ def iqm(values) -> float:
     """Interquartile mean: the mean of the middle half of the sorted values (a quarter cut at each end)."""
     x = np.sort(np.asarray(values, dtype=float))
     cut = int(np.floor(len(x) * 0.25))
-    return float(x[cut:len(x) - cut].mean())
+    return float(x[cut : len(x) - cut].mean())
 
 
 def _rows(path: Path) -> list[dict[str, str]]:
@@ -50,9 +50,15 @@ def load_trials(folder: Path) -> list[dict[str, Any]]:
     for trial in sweep_from_dict(sweep).trials():
         run = folder / "trials" / trial.name
         eval_csv = run / trial.algorithm / "eval.csv"
-        trials.append({"key": (trial.algorithm, trial.preset, trial.override), "seed": trial.seed, "name": trial.name,
-                       "rows": _rows(eval_csv) if eval_csv.exists() else [],
-                       "finished": (run / "summary.json").exists()})
+        trials.append(
+            {
+                "key": (trial.algorithm, trial.preset, trial.override),
+                "seed": trial.seed,
+                "name": trial.name,
+                "rows": _rows(eval_csv) if eval_csv.exists() else [],
+                "finished": (run / "summary.json").exists(),
+            }
+        )
     return trials
 
 
@@ -65,8 +71,11 @@ def aggregate(trials: list[dict[str, Any]]) -> list[dict[str, Any]]:
         perms = list(dict.fromkeys(r["permutation"] for t in group for r in t["rows"]))
         for perm in perms:
             entry: dict[str, Any] = {"algorithm": key[0], "preset": key[1], "override": key[2], "permutation": perm}
-            finals = [[r for r in t["rows"] if r["permutation"] == perm][-1] for t in group
-                      if any(r["permutation"] == perm for r in t["rows"])]
+            finals = [
+                [r for r in t["rows"] if r["permutation"] == perm][-1]
+                for t in group
+                if any(r["permutation"] == perm for r in t["rows"])
+            ]
             entry["seeds"] = len(finals)
             for metric in METRICS:
                 values = [float(r[metric]) for r in finals]
@@ -79,18 +88,24 @@ def aggregate(trials: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def markdown(entries: list[dict[str, Any]], n_trials: int, n_finished: int) -> str:
-    lines = [f"{n_finished} of {n_trials} trials finished. Final evaluation of each stage; mean over seeds "
-             f"[95 % bootstrap CI]{'; IQM from 5 seeds on' if any('iqm' in e['success_rate'] for e in entries) else ''}.",
-             "", "| algorithm | preset | override | permutation | seeds | success | collisions | SPL |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    lines = [
+        f"{n_finished} of {n_trials} trials finished. Final evaluation of each stage; mean over seeds "
+        f"[95 % bootstrap CI]{'; IQM from 5 seeds on' if any('iqm' in e['success_rate'] for e in entries) else ''}.",
+        "",
+        "| algorithm | preset | override | permutation | seeds | success | collisions | SPL |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
     for e in entries:
         cells = []
         for metric in METRICS:
             m = e[metric]
             text = f"{m['mean']:.2f} [{m['ci95'][0]:.2f}, {m['ci95'][1]:.2f}]"
             cells.append(text + (f" (IQM {m['iqm']:.2f})" if "iqm" in m else ""))
-        lines.append(f"| {e['algorithm']} | {e['preset']} | {e['override']} | {e['permutation']} | {e['seeds']} | "
-                     + " | ".join(cells) + " |")
+        lines.append(
+            f"| {e['algorithm']} | {e['preset']} | {e['override']} | {e['permutation']} | {e['seeds']} | "
+            + " | ".join(cells)
+            + " |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -152,8 +167,12 @@ def write_report(folder: str | Path) -> Path:
     entries = aggregate(trials)
     finished = sum(t["finished"] for t in trials)
     unfinished = [t["name"] for t in trials if not t["finished"]]
-    write_bytes_atomic(folder / "report.json", json.dumps(
-        {"trials": len(trials), "finished": finished, "unfinished": unfinished, "entries": entries}, indent=2).encode())
+    write_bytes_atomic(
+        folder / "report.json",
+        json.dumps(
+            {"trials": len(trials), "finished": finished, "unfinished": unfinished, "entries": entries}, indent=2
+        ).encode(),
+    )
     text = markdown(entries, len(trials), finished)
     if unfinished:
         text += f"\nUnfinished: {', '.join(unfinished)}.\n"
