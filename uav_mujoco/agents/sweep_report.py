@@ -126,7 +126,7 @@ def plot_curves(trials: list[dict[str, Any]], folder: Path) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    written = []
+    written: list[Path] = []
     done = [t for t in trials if t["rows"]]
     if not done:
         return written
