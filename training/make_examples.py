@@ -25,13 +25,12 @@ PREVIEWS = (("empty", 0), ("static", 0), ("complex", 4))
 GIFS = (
     # (name, policy: a baseline name or a policy folder, permutation, episode seed)
     ("astar_perm4", "astar", "perm4", 5_000_001),
-    ("ppo_perm6", "results/policies/ppo", "perm6", 5_000_003),
-    ("dqn_perm6", "results/policies/dqn", "perm6", 5_000_003),
-    ("ddpg_perm6", "results/policies/ddpg", "perm6", 5_000_003),
+    *((f"{algo}_{perm}", f"results/policies/{algo}", perm, 5_000_003)
+      for algo in ("ppo", "dqn", "ddpg") for perm in ("perm6", "complex")),
 )
-GIF_SIZE = (320, 240)
-GIF_FPS = 12.5
-"""Frames per simulated second of the example gifs (real time; half the videos' default keeps them small)."""
+GIF_SIZE = (256, 192)
+GIF_FPS = 10.0
+"""Frames per simulated second of the example gifs (real time; fewer than the videos' 25 keeps them small)."""
 
 
 def make_previews(out: Path) -> list[Path]:

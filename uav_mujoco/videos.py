@@ -98,13 +98,23 @@ def play_episode(
     return frames, info
 
 
+GIF_COLOURS = 96
+"""Palette size of each gif frame (Pillow's median cut): a third of the bytes of a full palette here."""
+
+
 def write_video(frames: Iterable[np.ndarray], path: str | Path, fps: float) -> Path:
-    """mp4 (libx264) or gif by the suffix of ``path``, written atomically."""
+    """mp4 (libx264) or gif by the suffix of ``path``, written atomically. Gifs get an adaptive palette per
+    frame and Pillow's optimiser (repeated frames merge into one longer frame)."""
     path = Path(path)
     images: list[Any] = list(frames)
     with atomic_path(path) as tmp:
         if path.suffix == ".gif":
-            imageio.mimsave(tmp, images, format="GIF", duration=1000 / fps, loop=0)
+            from PIL import Image
+
+            palette = [Image.fromarray(f).quantize(colors=GIF_COLOURS, method=Image.Quantize.MEDIANCUT) for f in images]
+            palette[0].save(
+                tmp, format="GIF", save_all=True, append_images=palette[1:], duration=1000 / fps, loop=0, optimize=True
+            )
         else:
             imageio.mimsave(
                 tmp,
