@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from .errors import check_choice, check_int_range
 from .gl import fast_render_flags, make_renderer
 
 CAMERAS = {"chase": "uav_chase", "overview": "overview", "fpv": "uav_fpv"}
@@ -49,8 +50,8 @@ class Overlays:
     mover voxels stay translucent)."""
 
     def __post_init__(self) -> None:
-        if self.voxel_style not in ("translucent", "wire"):
-            raise ValueError(f"voxel_style={self.voxel_style!r} is invalid: must be 'translucent' or 'wire'")
+        check_choice("Overlays", "voxel_style", self.voxel_style, ("translucent", "wire"))
+        check_int_range("Overlays", "max_voxels", self.max_voxels, 0)
 
 
 class RolloutRenderer:
