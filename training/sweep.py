@@ -119,6 +119,9 @@ def main(argv: list[str] | None = None) -> int:
         for t in sweep.trials()
     ]
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+    # Ray starts its workers at niceness 15; the trials are the sweep's real work, so they run at the
+    # ordinary priority (a local Ray only; a cluster keeps its own setting)
+    os.environ.setdefault("RAY_worker_niceness", "0")
     ray.init(address=args.address, include_dashboard=False, log_to_driver=False, configure_logging=False)
     concurrent = args.max_concurrent or sweep.max_concurrent or max(1, int(ray.cluster_resources().get("CPU", 1)))
     trainable = tune.with_resources(run_trial, {"cpu": 1})
