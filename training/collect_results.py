@@ -4,7 +4,7 @@
 
 Per run: config.json, command.txt, summary.json and, per algorithm, eval.csv and its plots. Models,
 checkpoints and logs stay in the run folder. Also writes <out>/summary.md, a table of each stage's
-best and last evaluation.
+best and last evaluation (rows of runs collected earlier are kept).
 """
 
 from __future__ import annotations
@@ -51,7 +51,12 @@ def main() -> int:
                     f"{float(last['dynamic_collision_rate']):.2f} | {float(last['spl']):.2f} | "
                     f"{last['wall_time']} |"
                 )
-    (args.out / "summary.md").write_text("\n".join(lines) + "\n")
+    summary = args.out / "summary.md"
+    if summary.exists():  # rows of runs collected earlier stay, those of the runs collected now are replaced
+        names = {run.name for run in args.runs}
+        kept = [ln for ln in summary.read_text().splitlines()[2:] if ln.split("|")[1].strip() not in names]
+        lines[2:2] = kept
+    summary.write_text("\n".join(lines) + "\n")
     print((args.out / "summary.md").read_text())
     return 0
 
