@@ -2,7 +2,8 @@
 
     python training/collect_results.py runs/A runs/B --out results/evidence
 
-Per run: config.json, command.txt, summary.json and, per algorithm, eval.csv and its plots. Models,
+Per run: config.json, command.txt, summary.json, baselines.json, the run-level plots and, per algorithm,
+eval.csv and its plots. Models,
 checkpoints and logs stay in the run folder. Also writes <out>/summary.md, a table of each stage's
 best and last evaluation (rows of runs collected earlier are kept).
 """
@@ -32,9 +33,12 @@ def main() -> int:
             p.error(f"{run} is not a run folder (no config.json)")
         target = args.out / run.name
         target.mkdir(parents=True, exist_ok=True)
-        for name in ("config.json", "command.txt", "summary.json"):
+        for name in ("config.json", "command.txt", "summary.json", "baselines.json"):
             if (run / name).exists():
                 shutil.copy2(run / name, target / name)
+        for figure in sorted((run / "plots").glob("run_*.png")):  # the run-level figures
+            (target / "plots").mkdir(exist_ok=True)
+            shutil.copy2(figure, target / "plots" / figure.name)
         for algo_dir in sorted(d for d in run.iterdir() if (d / "eval.csv").exists()):
             dest = target / algo_dir.name
             dest.mkdir(parents=True, exist_ok=True)

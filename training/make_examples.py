@@ -25,11 +25,17 @@ PREVIEWS = (("empty", 0), ("static", 0), ("complex", 4))
 GIFS = (
     # (name, policy: a baseline name or a policy folder, permutation, episode seed)
     ("astar_perm4", "astar", "perm4", 5_000_001),
-    *((f"{algo}_{perm}", f"results/policies/{algo}", perm, 5_000_003)
-      for algo in ("ppo", "dqn", "ddpg") for perm in ("perm6", "complex")),
+    *(
+        (f"{algo}_{perm}", f"results/policies/{algo}", perm, 5_000_003)
+        for algo in ("ppo", "dqn", "ddpg")
+        for perm in ("perm6", "complex")
+    ),
 )
-GIF_SIZE = (256, 192)
-GIF_FPS = 10.0
+GIF_SIZE = (224, 168)
+GIF_FPS = 8.0
+GIF_HEAD, GIF_TAIL = 10.0, 3.0
+"""A longer episode keeps its first GIF_HEAD and last GIF_TAIL seconds (the caption's step count shows
+the cut): the gifs stay a few MB in all."""
 """Frames per simulated second of the example gifs (real time; fewer than the videos' 25 keeps them small)."""
 
 
@@ -67,11 +73,15 @@ def make_gifs(out: Path) -> list[Path]:
             env = make_env(permutation)
             policy = make_baseline(source, env)
             on_start = policy.reset
-        label = f"{name.split('_')[0]} | {permutation} | seed {seed}"
+        label = f"{name.split('_')[0]} | {permutation}"
         with RolloutRenderer(env, *GIF_SIZE, "chase", Overlays(astar=source == "astar")) as renderer:
             frames, info = play_episode(env, policy, renderer, seed, on_start, fps=GIF_FPS, label=label, hold=1.0)
         env.close()
-        path = write_video(frames, out / f"{name}.gif", fps=video_fps(env.unwrapped.config, GIF_FPS))
+        rate = video_fps(env.unwrapped.config, GIF_FPS)
+        head, tail = int(GIF_HEAD * rate), int(GIF_TAIL * rate)
+        if len(frames) > head + tail:
+            frames = frames[:head] + frames[-tail:]
+        path = write_video(frames, out / f"{name}.gif", fps=rate)
         print(f"{path}  ({len(frames)} frames, {outcome(info)})", flush=True)
         written.append(path)
     return written

@@ -46,13 +46,18 @@ def caption(frame: np.ndarray, text: str, outcome: str | None = None) -> np.ndar
     image = Image.new("RGB", (w, h + band), BAND_RGB)
     image.paste(Image.fromarray(frame), (0, band))
     draw = ImageDraw.Draw(image)
-    font = _font(int(band * 0.7))
+    if outcome is not None and outcome not in OUTCOME_TEXT:
+        raise ValueError(f"outcome={outcome!r} is invalid: must be one of {', '.join(OUTCOME_TEXT)}")
+    label = OUTCOME_TEXT[outcome] if outcome is not None else ""
     pad = max(2, band // 6)
+    size = int(band * 0.7)
+    font = _font(size)
+    while size > 6 and draw.textlength(text, font=font) + draw.textlength(label, font=font) + 3 * pad > w:
+        size -= 1  # shrink until the text and the outcome fit side by side
+        font = _font(size)
     draw.text((pad, band / 2), text, fill=TEXT_RGB, font=font, anchor="lm")
     if outcome is not None:
-        if outcome not in OUTCOME_TEXT:
-            raise ValueError(f"outcome={outcome!r} is invalid: must be one of {', '.join(OUTCOME_TEXT)}")
-        draw.text((w - pad, band / 2), OUTCOME_TEXT[outcome], fill=OUTCOME_COLOURS[outcome], font=font, anchor="rm")
+        draw.text((w - pad, band / 2), label, fill=OUTCOME_COLOURS[outcome], font=font, anchor="rm")
     return np.asarray(image)
 
 
