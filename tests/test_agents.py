@@ -314,7 +314,7 @@ def test_the_main_job_default_is_a_valid_documented_config():
     p = run_curriculum.parser()
     config = run_curriculum.build_config(p.parse_args(run_curriculum.DEFAULT_ARGS), p)
     assert config.algorithms == ("ppo", "dqn", "ddpg") and config.stages == ("perm1", "perm2")
-    assert config.steps_per_stage == 16_000 and config.advance_threshold == 0.9
+    assert config.steps_per_stage == 12_000 and config.advance_threshold == 0.9
     for algorithm in config.algorithms:
         preset = config.preset(algorithm)
         assert preset["variant"] == "tuned" and preset["map_channels"] == ["occupancy", "visited"]

@@ -24,7 +24,7 @@ from pathlib import Path
 
 from uav_mujoco.agents.allocator import tune_malloc
 
-# The embedded default (the main job): PPO, DQN and DDPG each through permutations 1 and 2, up to 16k steps a
+# The embedded default (the main job): PPO, DQN and DDPG each through permutations 1 and 2, up to 12k steps a
 # stage (a stage ends early at 0.9 evaluation success), with the tuned presets (the --preset default) and
 # the visited-voxel map channel, evaluated
 # every 4k steps on 20 held-out episodes. It is an ordinary command line: running it with any flag
@@ -35,7 +35,7 @@ DEFAULT_ARGS = [
     "--stages",
     "perm1,perm2",
     "--steps-per-stage",
-    "16000",
+    "12000",
     "--advance-threshold",
     "0.9",
     "--eval-freq",
