@@ -116,6 +116,11 @@ def test_a_preset_env_table_reaches_training_saving_and_loading(tmp_path):
     assert env.config.command_speed == 2.5 and env.config.observe_velocity
     result = evaluate(model_policy(loaded.model, None), loaded.make_env("perm1"), 2, 0)
     assert result.episodes == 2
+    # the reward and action mode travel with the model too (a waypoint-mode DDPG flies waypoint moves)
+    other = {**env_meta(preset), "action_mode": "waypoint", "reward": "dqn"}
+    folder = export_policy(path, tmp_path / "waypoint", {"algorithm": "ddpg", **other})
+    config = load_model(folder).make_env("perm1").unwrapped.config
+    assert config.action_mode == "waypoint" and config.reward.time == -0.05 and config.observe_velocity
 
 
 @pytest.mark.parametrize(

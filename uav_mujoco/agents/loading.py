@@ -15,7 +15,7 @@ from pathlib import Path
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from ..atomic import atomic_path, write_bytes_atomic
-from .factory import ALGORITHM_CLASSES
+from .factory import ALGORITHM_CLASSES, preset_env
 
 POLICY_FILE = "policy.json"
 MODEL_FILE = "model.zip"
@@ -64,22 +64,33 @@ class LoadedModel:
 
     def make_env(self, permutation: str):
         """The env this model flies: its algorithm's reward and action mode, its map channels and the
-        EnvConfig fields of its preset's ``env`` table."""
+        EnvConfig fields of its preset's ``env`` table, as saved with it."""
         return _model_env(permutation, self.algorithm, self.meta)
 
 
 def _model_env(permutation: str, algorithm: str, meta: dict):
-    from ..nav_env import make_env
-    from ..sensor import MapConfig
+    """The preset's env recipe (``factory.preset_env``) from a model's saved settings; policy folders saved
+    before reward and action mode were recorded fly the algorithm's Table I reward and action mode."""
+    from ..env_config import ALGORITHM_PRESETS
 
-    return make_env(
-        permutation, preset=algorithm, map=MapConfig(channels=tuple(meta["map_channels"])), **meta.get("env", {})
-    )
+    reward, mode = ALGORITHM_PRESETS[algorithm]
+    settings = {"reward": reward, "action_mode": mode, **{k: meta[k] for k in ENV_KEYS if k in meta}}
+    return preset_env(permutation, settings)
+
+
+ENV_KEYS = ("reward", "action_mode", "map_channels", "env")
+"""The preset keys that define an algorithm's env (what ``factory.preset_env`` reads), saved with a model."""
 
 
 def env_meta(preset: dict) -> dict:
-    """What a saved model needs to rebuild its env: ``map_channels`` and the ``env`` table of its preset."""
-    return {"map_channels": list(preset.get("map_channels", ["occupancy"])), "env": dict(preset.get("env", {}))}
+    """What a saved model needs to rebuild its env: the preset's reward, action mode, map channels and
+    ``env`` table."""
+    return {
+        "reward": preset["reward"],
+        "action_mode": preset["action_mode"],
+        "map_channels": list(preset.get("map_channels", ["occupancy"])),
+        "env": dict(preset.get("env", {})),
+    }
 
 
 def resolve_model_path(path: str | Path) -> Path:
@@ -96,7 +107,7 @@ def resolve_model_path(path: str | Path) -> Path:
 
 def load_model(path: str | Path, algorithm: str | None = None) -> LoadedModel:
     """Load a model zip or a policy folder, with its VecNormalize statistics where it has them, and the
-    env it was trained with (``meta["map_channels"]`` and ``meta["env"]``, from policy.json or its run folder)."""
+    env it was trained with (``env_meta``'s keys, from policy.json or its run folder)."""
     path = resolve_model_path(path)
     meta_path = path.parent / POLICY_FILE
     meta = json.loads(meta_path.read_text()) if path.name == MODEL_FILE and meta_path.exists() else {}
