@@ -11,11 +11,11 @@ best and last evaluation (rows of runs collected earlier are kept).
 from __future__ import annotations
 
 import argparse
-import csv
 import shutil
 from pathlib import Path
 
 from uav_mujoco.agents.plots import plot_curves
+from uav_mujoco.agents.run_state import load_rows
 
 
 def main() -> int:
@@ -43,7 +43,7 @@ def main() -> int:
             dest = target / algo_dir.name
             dest.mkdir(parents=True, exist_ok=True)
             shutil.copy2(algo_dir / "eval.csv", dest / "eval.csv")
-            rows = list(csv.DictReader((algo_dir / "eval.csv").open()))
+            rows = load_rows(algo_dir / "eval.csv")
             plot_curves(rows, dest / "plots", algo_dir.name)  # from every row, also of an interrupted run
             for stage in dict.fromkeys(r["permutation"] for r in rows):
                 mine = [r for r in rows if r["permutation"] == stage]

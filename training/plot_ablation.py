@@ -8,14 +8,8 @@ trained on the last permutation from the start (the paper's "straight to Phase 3
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 from pathlib import Path
-
-
-def _rows(path: Path) -> list[dict]:
-    with path.open() as f:
-        return list(csv.DictReader(f))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -32,9 +26,10 @@ def main(argv: list[str] | None = None) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from uav_mujoco.agents.run_state import load_rows
     from uav_mujoco.atomic import atomic_path
 
-    curriculum, direct = _rows(args.curriculum), _rows(args.direct)
+    curriculum, direct = load_rows(args.curriculum), load_rows(args.direct)
     last = curriculum[-1]["permutation"]
     fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=100)
     on_last = [r for r in curriculum if r["permutation"] == last]

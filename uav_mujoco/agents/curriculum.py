@@ -300,11 +300,7 @@ class AlgorithmRun:
 
 
 def run_curriculum(
-    config: RunConfig,
-    run_dir: str | Path,
-    command: str = "",
-    progress_bar: bool = True,
-    reporter: Reporter | None = None,
+    config: RunConfig, run_dir: str | Path, command: str = "", progress_bar: bool = True
 ) -> dict[str, list[dict]]:
     """Train each algorithm of ``config`` in ``run_dir``/<algo>; resumes whatever the folder already holds."""
     run_dir = Path(run_dir)
@@ -312,7 +308,7 @@ def run_curriculum(
     if not (run_dir / "config.json").exists():
         write_bytes_atomic(run_dir / "config.json", config.to_json().encode())
         write_bytes_atomic(run_dir / "command.txt", (command + "\n").encode())
-    reporter = reporter or Reporter(bar=progress_bar)
+    reporter = Reporter(bar=progress_bar)
     results = {}
     for algorithm in config.algorithms:
         results[algorithm] = AlgorithmRun(config, algorithm, run_dir / algorithm, reporter).run()

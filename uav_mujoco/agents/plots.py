@@ -23,7 +23,8 @@ def plot_curves(rows: list[dict], out_dir: str | Path, algorithm: str) -> list[P
 
     out_dir = Path(out_dir)
     written = []
-    stages = list(dict.fromkeys(r["permutation"] for r in rows))
+    spans = stage_spans(rows)
+    stages = list(spans)
     for metric, label in METRICS.items():
         fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=100)
         for perm in stages:
@@ -34,8 +35,7 @@ def plot_curves(rows: list[dict], out_dir: str | Path, algorithm: str) -> list[P
         if metric != "mean_path_length":
             ax.set_ylim(-0.02, 1.02)  # rates on a fixed axis: a flat failure must not look like noise
         for perm in stages[1:]:  # stage boundaries
-            first = min(int(r["timesteps"]) - int(r["stage_timesteps"]) for r in rows if r["permutation"] == perm)
-            ax.axvline(first, color="0.6", linewidth=0.8, linestyle="--")
+            ax.axvline(spans[perm][0], color="0.6", linewidth=0.8, linestyle="--")
         ax.set_xlabel("environment steps (dashed: a new stage begins)")
         ax.set_ylabel(label)
         ax.set_title(f"{algorithm.upper()}: {label.lower()} during training")
@@ -86,11 +86,7 @@ def plot_run(
 
     out_dir = Path(out_dir)
     written = []
-    spans: dict[str, tuple[int, int]] = {}
-    for rows in results.values():
-        for perm, (lo, hi) in stage_spans(rows).items():
-            old = spans.get(perm, (lo, hi))
-            spans[perm] = (min(old[0], lo), max(old[1], hi))
+    spans = stage_spans([r for rows in results.values() for r in rows])  # each stage over all algorithms
     for metric, label in METRICS.items():
         fig, ax = plt.subplots(figsize=(7.2, 4.2), dpi=100)
         for algorithm, rows in results.items():

@@ -4,7 +4,6 @@ interquartile mean from 5 seeds on), learning curves with shaded intervals, a Ma
 
 from __future__ import annotations
 
-import csv
 import json
 import warnings
 from pathlib import Path
@@ -13,6 +12,8 @@ from typing import Any
 import numpy as np
 
 from ..atomic import atomic_path, write_bytes_atomic
+from .run_state import load_rows
+from .sweep_config import sweep_from_dict
 
 METRICS = {"success_rate": "success", "collision_rate": "collisions", "spl": "SPL"}
 BOOTSTRAP = 10_000
@@ -36,26 +37,18 @@ def iqm(values) -> float:
     return float(x[cut : len(x) - cut].mean())
 
 
-def _rows(path: Path) -> list[dict[str, str]]:
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
-
-
 def load_trials(folder: Path) -> list[dict[str, Any]]:
     """Every trial of the sweep in ``folder``: its key, seed, evaluation rows and whether it finished."""
     sweep = json.loads((folder / "sweep.json").read_text())
     trials = []
-    from .sweep_config import sweep_from_dict
-
     for trial in sweep_from_dict(sweep).trials():
         run = folder / "trials" / trial.name
-        eval_csv = run / trial.algorithm / "eval.csv"
         trials.append(
             {
                 "key": (trial.algorithm, trial.preset, trial.override),
                 "seed": trial.seed,
                 "name": trial.name,
-                "rows": _rows(eval_csv) if eval_csv.exists() else [],
+                "rows": load_rows(run / trial.algorithm / "eval.csv"),
                 "finished": (run / "summary.json").exists(),
             }
         )
