@@ -188,13 +188,14 @@ def test_voxel_boxes_between_the_camera_and_the_uav_are_not_drawn():
 
 
 def test_previews_place_the_uav_in_free_space():
+    from uav_mujoco.preview import PREVIEW_UAV
     from uav_mujoco.scene import build_scene
     from uav_mujoco.scene_config import SceneConfig
     from uav_mujoco.spawn import free_point_near
 
     for kind in ("static", "complex"):
         scene = build_scene(SceneConfig(kind=kind, n_movers=4), np.random.default_rng(0))
-        point = free_point_near(scene, (0.0, 0.0, 1.0))
+        point = free_point_near(scene, PREVIEW_UAV)
         occupied = scene.grid.centre_of(np.argwhere(scene.occupied))
         assert np.min(np.linalg.norm(occupied - point, axis=1)) >= 0.5 - 1e-9
         assert np.linalg.norm(point - (0.0, 0.0, 1.0)) < 2.0

@@ -42,37 +42,27 @@ the cut): the gifs stay a few MB in all."""
 def make_previews(out: Path) -> list[Path]:
     import numpy as np
 
-    from uav_mujoco.preview import render_scene, save_png
+    from uav_mujoco.preview import preview_frame, save_png
     from uav_mujoco.scene import build_scene
     from uav_mujoco.scene_config import SceneConfig
-    from uav_mujoco.spawn import free_point_near
 
     written = []
     for kind, movers in PREVIEWS:
         scene = build_scene(SceneConfig(kind=kind, n_movers=movers), np.random.default_rng(0))
-        frame = render_scene(scene, 960, 720, uav_pos=free_point_near(scene, (0.0, 0.0, 1.0)))
+        frame = preview_frame(scene)
         written.append(save_png(frame, out / f"preview_{kind}.png"))
     return written
 
 
 def make_gifs(out: Path) -> list[Path]:
-    from uav_mujoco.agents.evaluation import model_policy, outcome
-    from uav_mujoco.agents.loading import load_model
-    from uav_mujoco.baselines import make_baseline
-    from uav_mujoco.nav_env import make_env
+    from uav_mujoco.agents.evaluation import flight, outcome
+    from uav_mujoco.baselines import BASELINES
     from uav_mujoco.recording import Overlays, RolloutRenderer
     from uav_mujoco.videos import play_episode, video_fps, write_video
 
     written = []
     for name, source, permutation, seed in GIFS:
-        on_start = None
-        if (ROOT / source).is_dir():
-            loaded = load_model(ROOT / source)
-            env, policy = loaded.make_env(permutation), model_policy(loaded.model, loaded.vec_normalize)
-        else:
-            env = make_env(permutation)
-            policy = make_baseline(source, env)
-            on_start = policy.reset
+        env, policy, on_start, _ = flight(source if source in BASELINES else ROOT / source, permutation)
         label = f"{name.split('_')[0]} | {permutation}"
         with RolloutRenderer(env, *GIF_SIZE, "chase", Overlays(astar=source == "astar")) as renderer:
             frames, info = play_episode(env, policy, renderer, seed, on_start, fps=GIF_FPS, label=label, hold=1.0)

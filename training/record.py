@@ -19,10 +19,9 @@ import argparse
 import sys
 from pathlib import Path
 
-BASELINE_CHOICES = ("astar", "local-astar", "greedy", "random")
-
 
 def parser() -> argparse.ArgumentParser:
+    from uav_mujoco.baselines import BASELINES
     from uav_mujoco.env_config import PERMUTATIONS
     from uav_mujoco.paths import VIDEOS
     from uav_mujoco.recording import CAMERAS
@@ -32,7 +31,7 @@ def parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--model", type=Path, help="an SB3 .zip saved by run_curriculum.py, or a policy folder")
     p.add_argument("--algo", choices=("ppo", "dqn", "ddpg"), help="the model's algorithm (default: inferred)")
-    p.add_argument("--policy", choices=BASELINE_CHOICES, default="astar", help="baseline used when no --model is given")
+    p.add_argument("--policy", choices=BASELINES, default="astar", help="baseline used when no --model is given")
     p.add_argument(
         "--compare",
         metavar="POLICY",
@@ -59,32 +58,25 @@ def parser() -> argparse.ArgumentParser:
 
 
 def _policy(p: argparse.ArgumentParser, source: str | Path, algorithm: str | None, permutation: str, seed: int):
-    """(env, policy, on_start, name) of a model path or a baseline name."""
-    from uav_mujoco.agents.evaluation import model_policy
-    from uav_mujoco.agents.loading import load_model
-    from uav_mujoco.baselines import make_baseline
-    from uav_mujoco.nav_env import make_env
+    """(env, policy, on_start, name) of a model path or a baseline name; an unreadable model is a CLI error."""
+    from uav_mujoco.agents.evaluation import flight
 
-    if str(source) in BASELINE_CHOICES:
-        env = make_env(permutation)
-        policy = make_baseline(str(source), env, seed=seed)
-        return env, policy, policy.reset, str(source)
     try:
-        loaded = load_model(source, algorithm)
+        return flight(source, permutation, algorithm, seed)
     except ValueError as error:
         p.error(str(error))
-    return loaded.make_env(permutation), model_policy(loaded.model, loaded.vec_normalize), None, loaded.algorithm
 
 
 def main(argv: list[str] | None = None) -> int:
+    from uav_mujoco.baselines import BASELINES
+
     p = parser()
     args = p.parse_args(argv)
     if args.model is not None and not args.model.exists():
         p.error(f"--model {args.model} does not exist")
-    if args.compare is not None and args.compare not in BASELINE_CHOICES and not Path(args.compare).exists():
+    if args.compare is not None and args.compare not in BASELINES and not Path(args.compare).exists():
         p.error(
-            f"--compare={args.compare!r} is invalid: give a baseline ({', '.join(BASELINE_CHOICES)}) "
-            f"or an existing model path"
+            f"--compare={args.compare!r} is invalid: give a baseline ({', '.join(BASELINES)}) or an existing model path"
         )
     if args.episodes < 1:
         p.error(f"--episodes={args.episodes} is invalid: must be >= 1")

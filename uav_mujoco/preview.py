@@ -47,6 +47,15 @@ def save_png(frame: np.ndarray, path: str | Path) -> Path:
     return Path(path)
 
 
+PREVIEW_UAV = (0.0, 0.0, 1.0)
+"""Where a preview puts the UAV: the free voxel nearest to this point (never inside or touching a wall)."""
+
+
+def preview_frame(scene: Scene, width: int = 960, height: int = 720) -> np.ndarray:
+    """The overview of ``scene`` with the UAV at the free voxel nearest to ``PREVIEW_UAV``."""
+    return render_scene(scene, width, height, uav_pos=free_point_near(scene, PREVIEW_UAV))
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(
         prog="python -m uav_mujoco.preview", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -65,8 +74,7 @@ def main(argv: list[str] | None = None) -> int:
     if not (16 <= args.width <= 4096 and 16 <= args.height <= 4096):
         p.error(f"--width/--height={args.width}x{args.height} is invalid: each must be in [16, 4096]")
     try:
-        uav = free_point_near(scene, (0.0, 0.0, 1.0))  # near the centre, never inside or touching a wall
-        frame = render_scene(scene, args.width, args.height, uav_pos=uav)
+        frame = preview_frame(scene, args.width, args.height)
     except RenderingUnavailable as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

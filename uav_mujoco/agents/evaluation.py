@@ -87,3 +87,18 @@ def model_policy(model, vec_normalize=None) -> Callable[[dict], np.ndarray]:
         return action[0]
 
     return act
+
+
+def flight(source, permutation: str, algorithm: str | None = None, seed: int = 0) -> tuple:
+    """(env, policy, on_start, name) for a baseline name (``baselines.BASELINES``) or a saved model (a zip or
+    a policy folder, flown in the env it was trained in); ValueError names an unreadable model."""
+    from ..baselines import BASELINES, make_baseline
+    from ..nav_env import make_env
+    from .loading import load_model
+
+    if str(source) in BASELINES:
+        env = make_env(permutation)
+        policy = make_baseline(str(source), env, seed=seed)
+        return env, policy, policy.reset, str(source)
+    loaded = load_model(source, algorithm)
+    return loaded.make_env(permutation), model_policy(loaded.model, loaded.vec_normalize), None, loaded.algorithm
