@@ -53,6 +53,8 @@ def _list(value: str, allowed: tuple[str, ...], flag: str) -> list[str]:
 
 
 def parser() -> argparse.ArgumentParser:
+    from uav_mujoco.actions import MODE_NAMES
+
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument(
         "--model",
@@ -75,7 +77,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--seed-start", type=int, default=DEFAULT_SEED_START)
     p.add_argument(
         "--action-mode",
-        choices=("discrete", "continuous"),
+        choices=MODE_NAMES,
         default="discrete",
         help="action mode for the baselines (models use their own)",
     )

@@ -45,7 +45,7 @@ def run_trial(config: dict) -> None:
     from ray import tune
 
     trial, sweep_dir = config["trial"], Path(config["sweep_dir"])
-    run_dir = sweep_dir / "trials" / trial["name"]
+    run_dir = Path(trial["run_dir"])
     if (run_dir / "config.json").exists():
         args = ["--resume", str(run_dir), "--no-progress", "--no-video", "--torch-threads", "1"]
     else:
@@ -115,7 +115,12 @@ def main(argv: list[str] | None = None) -> int:
     if args.resume is None:
         write_bytes_atomic(folder / "sweep.json", json.dumps(sweep.to_dict(), indent=2).encode())
     trials = [
-        {"name": t.name, "algorithm": t.algorithm, "args": sweep.command(t, folder / "trials" / t.name)}
+        {
+            "name": t.name,
+            "algorithm": t.algorithm,
+            "run_dir": str(t.run_dir(folder)),
+            "args": sweep.command(t, t.run_dir(folder)),
+        }
         for t in sweep.trials()
     ]
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")

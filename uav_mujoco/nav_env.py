@@ -118,7 +118,7 @@ class UavNavEnv(gym.Env):
         self._steps = 0
         self._path_length = 0.0
         self._ended = False
-        self._distance = float(np.linalg.norm(self.episode.goal - self.position))
+        self._distance = self.distance_to_goal
         _, info = self._info(terms={name: 0.0 for name in rewards.TERMS}, success=False, collision="none")
         return self._observation(), info
 
@@ -161,7 +161,7 @@ class UavNavEnv(gym.Env):
         self.data.qpos[self.scene.uav_qpos] = np.asarray(position, dtype=np.float64)
         self.data.qvel[self.scene.uav_dof] = np.asarray(velocity, dtype=np.float64)
         mujoco.mj_forward(self.scene.model, self.data)
-        self._distance = float(np.linalg.norm(self.episode.goal - self.position))
+        self._distance = self.distance_to_goal
 
     def step(self, action):
         if self.episode is None:
@@ -222,7 +222,7 @@ class UavNavEnv(gym.Env):
             obs["velocity"] = self.velocity.astype(np.float32)
         if self.config.observe_offset:
             grid = self.scene.grid
-            centre = grid.centre_of(self.sensor.window_origin_index(self.position) + self.config.map.size // 2)
+            centre = grid.centre_of(self.sensor.centre_index(self.position))
             obs["offset"] = np.clip((self.position - centre) / grid.voxel, -0.5, 0.5).astype(np.float32)
         return obs
 

@@ -101,10 +101,13 @@ class VoxelSensor:
         if self._visited is not None:
             self._visited[:] = 0
 
+    def centre_index(self, pos) -> np.ndarray:
+        """Lattice index of the map's centre voxel for a UAV at ``pos`` (the voxel it is in, kept in the grid)."""
+        return np.clip(self.grid.index_of(pos), 0, np.asarray(self.grid.shape) - 1)
+
     def window_origin_index(self, pos) -> np.ndarray:
         """Lattice index of the window's first voxel for a UAV at ``pos``."""
-        centre = np.clip(self.grid.index_of(pos), 0, np.asarray(self.grid.shape) - 1)
-        return centre - self._half
+        return self.centre_index(pos) - self._half
 
     def window(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         """The window at the UAV's position, without touching the sensor's state: its first lattice

@@ -79,16 +79,16 @@ def play_episode(
     def on_substep() -> None:
         nonlocal substeps
         substeps += 1
-        if substeps % step_frames == 0:
+        if substeps % every_ == 0:
             grab()
 
-    step_frames = every or 1
+    every_ = every or 1  # (on_substep runs in smooth mode only, where every is set)
     core.on_substep = on_substep if every is not None else None
     try:
         info, _ = fly_episode(env, policy, seed, start, after_step)
     finally:
         core.on_substep = None
-    if every is not None and substeps % step_frames:
+    if every is not None and substeps % every:
         grab()  # the final state (a collision ends a step early)
     if label is not None:
         texts[-1] = caption_text(label, env)  # the final state, after the step's count has moved on
@@ -154,13 +154,12 @@ def record_policy_video(
     rendering is unavailable, so that training never fails because of it."""
     import warnings
 
-    config = env.unwrapped.config
     try:
         with RolloutRenderer(env, 480, 360, camera) as renderer:
             frames = []
             for i in range(episodes):
                 frames += play_episode(env, policy, renderer, seed + i)[0]
-        return write_video(frames, path, fps=1.0 / config.period)
+        return write_video(frames, path, fps=video_fps(env.unwrapped.config, None))
     except RenderingUnavailable as error:
         warnings.warn(f"no video recorded: {error}", RuntimeWarning, stacklevel=2)
         return None

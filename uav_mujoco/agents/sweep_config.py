@@ -63,6 +63,10 @@ class Trial:
     def name(self) -> str:
         return f"{self.algorithm}-{self.preset}-{self.override}-s{self.seed}"
 
+    def run_dir(self, sweep_folder: str | Path) -> Path:
+        """The trial's curriculum run folder inside the sweep folder."""
+        return Path(sweep_folder) / "trials" / self.name
+
 
 @dataclass(frozen=True)
 class SweepConfig:

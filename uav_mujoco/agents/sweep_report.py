@@ -42,7 +42,7 @@ def load_trials(folder: Path) -> list[dict[str, Any]]:
     sweep = json.loads((folder / "sweep.json").read_text())
     trials = []
     for trial in sweep_from_dict(sweep).trials():
-        run = folder / "trials" / trial.name
+        run = trial.run_dir(folder)
         trials.append(
             {
                 "key": (trial.algorithm, trial.preset, trial.override),
