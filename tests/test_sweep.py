@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import signal
@@ -75,7 +76,9 @@ def test_bootstrap_interval_and_interquartile_mean():
     assert iqm([0, 1, 2, 3, 4, 5, 6, 7]) == pytest.approx(3.5)
 
 
-ray = pytest.importorskip("ray", reason="the sweep extra (pip install -e '.[sweep]')")
+needs_ray = pytest.mark.skipif(
+    importlib.util.find_spec("ray") is None, reason="the sweep extra (pip install -e '.[sweep]')"
+)
 
 
 def _sweep(*args: str, **kwargs) -> subprocess.Popen:
@@ -92,6 +95,7 @@ def _sweep(*args: str, **kwargs) -> subprocess.Popen:
 
 
 @pytest.mark.slow
+@needs_ray
 def test_a_tiny_sweep_runs_through_ray_and_writes_the_report(tmp_path):
     folder = tmp_path / "sweep"
     proc = _sweep(str(TINY), "--out", str(folder))
@@ -111,6 +115,7 @@ def test_a_tiny_sweep_runs_through_ray_and_writes_the_report(tmp_path):
 
 
 @pytest.mark.slow
+@needs_ray
 def test_an_interrupted_sweep_resumes_without_redoing_finished_trials(tmp_path):
     folder = tmp_path / "sweep"
     proc = _sweep(str(TINY), "--out", str(folder), "--max-concurrent", "1")
