@@ -61,6 +61,9 @@ class EnvConfig:
     mode) it alone cannot tell a UAV grazing a wall from one a quarter voxel away (off: the paper's)."""
     max_episode_steps: int = 100
     """Time limit applied by TimeLimit on registered ids (truncation)."""
+    reuse_model: bool = True
+    """Compile the scene once per env and re-pose its obstacles at every reset (``scene_reuse``); False
+    compiles a new model at every reset, the slower reference path (the episodes are the same)."""
     render_width: int = 640
     render_height: int = 480
     render_camera: str = "uav_chase"
@@ -95,7 +98,7 @@ class EnvConfig:
                     self.command_speed,
                     f"must be <= the UAV's max_speed={self.scene.uav.max_speed:g} m/s (its actuators' range)",
                 )
-        for name in ("observe_velocity", "observe_offset"):
+        for name in ("observe_velocity", "observe_offset", "reuse_model"):
             if not isinstance(getattr(self, name), bool):
                 fail(owner, name, getattr(self, name), "must be True or False")
         substeps = self.period / self.scene.timestep

@@ -7,11 +7,12 @@ voxel grid that the free volume is connected.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import LayoutError
+from .planning import kernels
 from .scene_config import SceneConfig
 
 BOUNDARY_MARGIN = 0.6
@@ -33,15 +34,15 @@ class Primitive:
     yaw: float = 0.0
 
 
-def _bounds(p: Primitive) -> tuple[np.ndarray, np.ndarray]:
-    """World axis-aligned bounds (lo, hi) of a primitive."""
+def _bounds(p: Primitive) -> tuple[list, list]:
+    """World axis-aligned bounds (lo, hi) of a primitive, as lists."""
     x, y, z = p.pos
     if p.shape == "cylinder":
-        half = np.array([p.size[0], p.size[0], p.size[1]])
+        half = (p.size[0], p.size[0], p.size[1])
     else:
         c, s = abs(np.cos(p.yaw)), abs(np.sin(p.yaw))
-        half = np.array([c * p.size[0] + s * p.size[1], s * p.size[0] + c * p.size[1], p.size[2]])
-    return np.array([x, y, z]) - half, np.array([x, y, z]) + half
+        half = (c * p.size[0] + s * p.size[1], s * p.size[0] + c * p.size[1], p.size[2])
+    return [x - half[0], y - half[1], z - half[2]], [x + half[0], y + half[1], z + half[2]]
 
 
 class _Placer:
@@ -59,8 +60,13 @@ class _Placer:
         self._lo = np.zeros((0, 3))
         self._hi = np.zeros((0, 3))
 
-    def _first_fit(self, lo: np.ndarray, hi: np.ndarray) -> int | None:
-        """Index of the first candidate whose parts (candidates, parts, 3) are inside and clear of the rest."""
+    def _first_fit(self, lo: np.ndarray, hi: np.ndarray, compiled: bool = True) -> int | None:
+        """Index of the first candidate whose parts (candidates, parts, 3) are inside and clear of the rest
+        (``grid_kernels.first_fit`` where numba is installed, the same comparisons)."""
+        fast = kernels() if compiled else None
+        if fast is not None:
+            chosen = fast.first_fit(lo, hi, self._lo, self._hi, self.lo, self.hi, GAP)
+            return None if chosen < 0 else int(chosen)
         inside = np.all(lo[..., :2] >= self.lo, axis=(1, 2)) & np.all(hi[..., :2] <= self.hi, axis=(1, 2))
         if len(self._lo):
             clash = (lo[:, :, None, :] < self._hi + GAP) & (self._lo < hi[:, :, None, :] + GAP)
@@ -78,9 +84,13 @@ class _Placer:
             lo, hi = rel_lo + centres, rel_hi + centres
             chosen = self._first_fit(lo, hi)
             if chosen is not None:
-                dx, dy = centres[chosen, 0, :2]
-                self.placed.extend(replace(p, pos=(p.pos[0] + dx, p.pos[1] + dy, p.pos[2])) for p in parts)
-                self._lo, self._hi = np.vstack([self._lo, lo[chosen]]), np.vstack([self._hi, hi[chosen]])
+                dx, dy = centres[chosen, 0, :2].tolist()
+                self.placed.extend(
+                    Primitive(p.name, p.kind, p.shape, (p.pos[0] + dx, p.pos[1] + dy, p.pos[2]), p.size, p.yaw)
+                    for p in parts
+                )
+                self._lo = np.concatenate([self._lo, lo[chosen]])
+                self._hi = np.concatenate([self._hi, hi[chosen]])
                 return
         raise LayoutError(
             f"could not place element {index + 1} of SceneConfig.{field}="

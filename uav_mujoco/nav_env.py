@@ -17,6 +17,7 @@ from .gl import fast_render_flags, make_renderer
 from .planning import GridPlanner
 from .rewards import RewardConfig
 from .scene import KIND_DYNAMIC, Scene, build_scene
+from .scene_reuse import ReusedModel
 from .sensor import VoxelSensor
 from .spawn import Episode, sample_episode
 
@@ -81,6 +82,7 @@ class UavNavEnv(gym.Env):
         self._renderer: mujoco.Renderer | None = None
         self._render_model: mujoco.MjModel | None = None
         self._planner: GridPlanner | None = None
+        self._reused = ReusedModel(config.scene) if config.reuse_model else None
         self._ended = False
         self.on_substep: Callable[[], None] | None = None
         """Called after every physics substep inside ``step`` (a renderer grabbing smooth frames); not copied."""
@@ -93,7 +95,7 @@ class UavNavEnv(gym.Env):
         # own, so that the episode a seed gives does not depend on the env's history.
         if self.scene is None or not self._layout_is_fixed():
             rng = np.random.default_rng(0) if self._layout_is_fixed() else self.np_random
-            self._use_scene(build_scene(cfg.scene, rng))
+            self._use_scene(build_scene(cfg.scene, rng, reuse=self._reused))
         scene = self.scene
         self.sensor.reset()
         movers_start = scene.movers.reset()
@@ -124,8 +126,12 @@ class UavNavEnv(gym.Env):
 
     def _use_scene(self, scene: Scene) -> None:
         cfg = self.config
+        same_model = self.scene is not None and self.scene.model is scene.model
         self.scene = scene
         self._planner = GridPlanner(scene.occupied)
+        if same_model:
+            self.sensor.set_static(scene.occupied)
+            return
         self.data = mujoco.MjData(scene.model)
         self.sensor = VoxelSensor(scene.model, scene.grid, scene.occupied, scene.mover_geoms, scene.uav_body, cfg.map)
         self.mode = make_action_mode(cfg, scene.grid)

@@ -277,9 +277,38 @@ def sphere_voxels(centres: np.ndarray, radius: float, grid: VoxelGrid, lines_per
 def rasterise(
     model: mujoco.MjModel, data: mujoco.MjData, geom_ids, grid: VoxelGrid, lines_per_voxel: int = 2
 ) -> np.ndarray:
-    """Boolean occupancy (grid.shape) of the given geoms at their current poses."""
+    """Boolean occupancy (grid.shape) of the given geoms at their current poses.
+
+    Boxes and cylinders go through the compiled kernel ``grid_kernels.raster_primitives`` where numba is
+    installed (the same line rule and operations; ``tests/test_occupancy.py`` compares them), the rest
+    through :func:`voxelise`."""
+    from .planning import kernels
+
     occupied = np.zeros(grid.shape, dtype=bool)
-    cells = voxelise(model, data, geom_ids, grid, lines_per_voxel)
+    ids = np.asarray(geom_ids, dtype=int).reshape(-1)
+    fast = kernels()
+    if fast is not None and len(ids):
+        types = model.geom_type[ids]
+        is_box = types == mujoco.mjtGeom.mjGEOM_BOX
+        mine = is_box | (types == mujoco.mjtGeom.mjGEOM_CYLINDER)
+        done = ids[mine]
+        lo, hi = world_aabbs(model, data, done)
+        fast.raster_primitives(
+            occupied,
+            is_box[mine],
+            data.geom_xpos[done],
+            data.geom_xmat[done],
+            model.geom_size[done],
+            lo,
+            hi,
+            0.5 * (lo + hi),
+            grid.lo,
+            grid.hi,
+            grid.voxel,
+            grid.voxel / lines_per_voxel,
+        )
+        ids = ids[~mine]
+    cells = voxelise(model, data, ids, grid, lines_per_voxel)
     cells = cells[grid.contains_index(cells)]
     occupied[cells[:, 0], cells[:, 1], cells[:, 2]] = True
     return occupied

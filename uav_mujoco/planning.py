@@ -4,19 +4,37 @@ A move from a voxel to one of its 26 neighbours is allowed only when every voxel
 box is free (no corner cutting), so a path between voxel centres keeps at least half a voxel from every
 occupied voxel. Step costs are 1, sqrt(2) and sqrt(3) voxels; the heuristic is the exact 3D octile
 distance, which is admissible and consistent, so the returned length is optimal on the grid.
+
+The search and the labelling of connected regions run as compiled kernels (``grid_kernels``, numba)
+where numba is installed; the Python code here is the reference they are tested against and the
+fallback without numba (``UAV_MUJOCO_PURE_PYTHON=1`` forces it).
 """
 
 from __future__ import annotations
 
+import functools
 import heapq
 import itertools
 import math
+import os
 
 import numpy as np
 
 OFFSETS = np.array([d for d in itertools.product((-1, 0, 1), repeat=3) if d != (0, 0, 0)], dtype=int)
 _COSTS = np.sqrt(np.abs(OFFSETS).sum(axis=1))
 _SQ2, _SQ3 = math.sqrt(2.0), math.sqrt(3.0)
+
+
+@functools.cache
+def kernels():
+    """The compiled kernels module, or None without numba (or with UAV_MUJOCO_PURE_PYTHON=1)."""
+    if os.environ.get("UAV_MUJOCO_PURE_PYTHON", "") not in ("", "0"):
+        return None
+    try:
+        from . import grid_kernels
+    except ImportError:
+        return None
+    return grid_kernels
 
 
 def octile(a, b) -> float:
@@ -79,8 +97,12 @@ def connected_component(free: np.ndarray, seed) -> np.ndarray:
         reach, count = grown, new_count
 
 
-def largest_component(free: np.ndarray) -> np.ndarray:
-    """The largest face-connected region of free voxels."""
+def largest_component(free: np.ndarray, compiled: bool = True) -> np.ndarray:
+    """The largest face-connected region of free voxels (the first in C order among equally large ones);
+    ``compiled=False`` runs the Python reference."""
+    fast = kernels() if compiled else None
+    if fast is not None:
+        return fast.largest_region(np.ascontiguousarray(free, dtype=bool))
     remaining = free.copy()
     best = np.zeros_like(free)
     while remaining.sum() > best.sum():
@@ -106,22 +128,31 @@ def erode(free: np.ndarray, cells: int) -> np.ndarray:
 
 
 class GridPlanner:
-    """A* on one occupancy grid; construct once per layout, query many start/goal pairs."""
+    """A* on one occupancy grid; construct once per layout, query many start/goal pairs.
 
-    def __init__(self, occupied: np.ndarray):
-        self.free = ~np.asarray(occupied, dtype=bool)
+    ``compiled=False`` runs the Python reference search instead of the compiled kernel."""
+
+    def __init__(self, occupied: np.ndarray, compiled: bool = True):
+        self.free = np.ascontiguousarray(~np.asarray(occupied, dtype=bool))
         self.shape = self.free.shape
-        allowed = allowed_moves(self.free)
-        self._allowed = allowed.reshape(len(OFFSETS), -1).T.copy()  # (ncell, 26)
+        self._compiled = compiled and kernels() is not None
         strides = np.array([self.shape[1] * self.shape[2], self.shape[2], 1])
         self._flat_offsets = (OFFSETS @ strides).tolist()
         self._strides = strides
+
+    @functools.cached_property
+    def _allowed(self) -> np.ndarray:
+        """(ncell, 26) allowed moves, for the Python search only."""
+        return allowed_moves(self.free).reshape(len(OFFSETS), -1).T.copy()
 
     def plan(self, start, goal) -> list[tuple[int, int, int]] | None:
         """Optimal voxel path from ``start`` to ``goal`` (both included), or None if there is none."""
         start, goal = tuple(int(v) for v in start), tuple(int(v) for v in goal)
         if not (self._inside(start) and self._inside(goal)) or not (self.free[start] and self.free[goal]):
             return None
+        if self._compiled:
+            path = kernels().astar(self.free, OFFSETS, _COSTS, np.array(start), np.array(goal))
+            return [(int(i), int(j), int(k)) for i, j, k in path.tolist()] if len(path) else None
         s, g = self._flat(start), self._flat(goal)
         ny, nz = self.shape[1], self.shape[2]
         gi, gj, gk = goal

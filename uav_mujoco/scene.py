@@ -2,12 +2,14 @@
 
 ``build_scene(config, rng)`` is a pure function of the config and the injected generator: the same
 config and seed give an identical model. Elements have stable names by kind (``wall_3``, ``pillar_0``,
-``floating_1``, ``tunnel_0_roof``, ``mover_2``, ``boundary_0``).
+``floating_1``, ``tunnel_0_roof``, ``mover_2``, ``boundary_0``). ``build_scene(config, rng, reuse=...)``
+draws the same scene into one model compiled once (``scene_reuse``): what the env does at every reset.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -17,9 +19,12 @@ from .grid import VoxelGrid
 from .layout import Primitive, generate_layout
 from .movers import MoverPlan, MoverSet
 from .occupancy import collision_geoms, rasterise
-from .planning import largest_component
+from .planning import kernels, largest_component
 from .scene_config import SceneConfig
 from .uav_body import UAV_BODY, UAV_COLLISION, add_mover, add_uav, configure_physics
+
+if TYPE_CHECKING:
+    from .scene_reuse import ReusedModel
 
 KIND_NONE, KIND_STATIC, KIND_DYNAMIC = 0, 1, 2
 CONNECTED_SHARE = 0.95
@@ -38,7 +43,7 @@ class Scene:
     """A built scene and the handles the later layers need."""
 
     config: SceneConfig
-    spec: mujoco.MjSpec
+    _spec: mujoco.MjSpec
     model: mujoco.MjModel
     grid: VoxelGrid
     occupied: np.ndarray
@@ -59,12 +64,24 @@ class Scene:
     goal_mocap: int
     geom_kind: np.ndarray
     """Per geom: KIND_STATIC, KIND_DYNAMIC or KIND_NONE (visual geoms and the UAV itself)."""
+    layout: tuple[Primitive, ...] = ()
+    """The static obstacles, as drawn."""
+    _reuse: ReusedModel | None = field(default=None, repr=False)
+
+    @property
+    def spec(self) -> mujoco.MjSpec:
+        """The scene's MjSpec (a reused model's spec is brought to this scene's layout when read)."""
+        if self._reuse is not None:
+            return self._reuse.sync_spec(self.layout, [p.start for p in self.movers.plans])
+        return self._spec
 
     def __getstate__(self) -> dict:
         """Pickle and deepcopy support: an ``MjSpec`` cannot be pickled, so it travels as its MJCF text
         and in-memory assets and is parsed again on load (the compiled model travels as it is)."""
+        spec = self.spec
         state = self.__dict__.copy()
-        spec = state.pop("spec")
+        del state["_spec"]
+        state["_reuse"] = None
         state["_spec_xml"] = spec.to_xml()
         state["_spec_assets"] = {name: bytes(data) for name, data in spec.assets.items()}
         return state
@@ -72,12 +89,16 @@ class Scene:
     def __setstate__(self, state: dict) -> None:
         state = dict(state)
         xml, assets = state.pop("_spec_xml"), state.pop("_spec_assets")
-        state["spec"] = mujoco.MjSpec.from_string(xml, assets=assets)
+        state["_spec"] = mujoco.MjSpec.from_string(xml, assets=assets)
         self.__dict__.update(state)
 
 
-def build_scene(config: SceneConfig, rng: np.random.Generator) -> Scene:
-    """Build and compile one random scene of ``config``; raises LayoutError if no connected layout is found."""
+def build_scene(config: SceneConfig, rng: np.random.Generator, reuse: ReusedModel | None = None) -> Scene:
+    """Build and compile one random scene of ``config``; raises LayoutError if no connected layout is found.
+
+    With ``reuse`` (a ``scene_reuse.ReusedModel`` of the same config) the layout is written into that
+    model, compiled once, instead of a new one: the same scene (layout, occupancy, movers) for the same
+    generator, in a fraction of the time."""
     grid = VoxelGrid.covering(
         (-config.arena_size[0] / 2, -config.arena_size[1] / 2, 0.0),
         (config.arena_size[0] / 2, config.arena_size[1] / 2, config.arena_size[2]),
@@ -90,12 +111,18 @@ def build_scene(config: SceneConfig, rng: np.random.Generator) -> Scene:
         except LayoutError as error:
             failure = str(error)
             continue
-        spec = _make_spec(config, layout)
-        model = spec.compile()
-        data = mujoco.MjData(model)
-        mujoco.mj_kinematics(model, data)
-        uav_body = model.body(UAV_BODY).id
-        static_geoms, _ = collision_geoms(model, exclude_body=uav_body)
+        if reuse is None:
+            spec = make_spec(config, layout)
+            model = spec.compile()
+            data = mujoco.MjData(model)
+            mujoco.mj_kinematics(model, data)
+            handles = _handles(config, model, layout)
+        else:
+            spec, model, data, first = reuse.place(layout, make_spec)
+            if first:
+                reuse.handles = _handles(config, model, layout)
+            handles = reuse.handles
+        static_geoms = handles["static_geoms"]
         occupied = rasterise(model, data, static_geoms, grid)
         free = ~occupied
         region = largest_component(free)
@@ -110,46 +137,54 @@ def build_scene(config: SceneConfig, rng: np.random.Generator) -> Scene:
     table = _summed_volume(region)
     plans = [_plan_mover(config, grid, table, free_cells, i, rng) for i in range(config.n_movers)]
     movers = MoverSet(plans, seed=int(rng.integers(2**31)))
-    mover_mocap = np.array([model.body_mocapid[model.body(f"mover_{i}").id] for i in range(config.n_movers)], dtype=int)
-    for i, plan in enumerate(plans):
-        spec.body(f"mover_{i}").pos = list(plan.start)
-        model.body_pos[model.body(f"mover_{i}").id] = plan.start
-    return _assemble(config, spec, model, grid, occupied, region, layout, movers, mover_mocap, static_geoms)
+    model.body_pos[handles["mover_bodies"]] = np.array([plan.start for plan in plans], dtype=float).reshape(-1, 3)
+    if reuse is None:
+        for i, plan in enumerate(plans):
+            spec.body(f"mover_{i}").pos = list(plan.start)
+    return Scene(
+        config=config,
+        _spec=spec,
+        model=model,
+        grid=grid,
+        occupied=occupied,
+        free_region=region,
+        movers=movers,
+        layout=tuple(layout),
+        _reuse=reuse,
+        **{k: v for k, v in handles.items() if k != "mover_bodies"},
+    )
 
 
-def _assemble(config, spec, model, grid, occupied, region, layout, movers, mover_mocap, static_geoms) -> Scene:
+def _handles(config: SceneConfig, model: mujoco.MjModel, layout: list[Primitive]) -> dict:
+    """What a scene derives from its compiled model alone: ids, geom kinds, element names."""
     uav_body = model.body(UAV_BODY).id
+    static_geoms, _ = collision_geoms(model, exclude_body=uav_body)
     elements = {p.name: p.kind for p in layout}
     elements.update({f"boundary_{i}": "arena" for i in range(4)})
     elements.update({"floor": "arena", "ceiling": "arena"})
     mover_geoms = np.array([model.geom(f"mover_{i}").id for i in range(config.n_movers)], dtype=int)
+    mover_bodies = np.array([model.body(f"mover_{i}").id for i in range(config.n_movers)], dtype=int)
     elements.update({f"mover_{i}": "mover" for i in range(config.n_movers)})
     geom_kind = np.zeros(model.ngeom, dtype=np.int8)
     geom_kind[static_geoms] = KIND_STATIC
     geom_kind[mover_geoms] = KIND_DYNAMIC
     joints = [model.joint(f"uav_{a}") for a in "xyz"]
-    return Scene(
-        config=config,
-        spec=spec,
-        model=model,
-        grid=grid,
-        occupied=occupied,
-        free_region=region,
+    return dict(
         elements=elements,
-        movers=movers,
         uav_body=uav_body,
         uav_geom=model.geom(UAV_COLLISION).id,
         uav_qpos=np.array([int(j.qposadr[0]) for j in joints]),
         uav_dof=np.array([int(j.dofadr[0]) for j in joints]),
         static_geoms=static_geoms,
         mover_geoms=mover_geoms,
-        mover_mocap=mover_mocap,
+        mover_bodies=mover_bodies,
+        mover_mocap=model.body_mocapid[mover_bodies].astype(int),
         goal_mocap=int(model.body_mocapid[model.body("goal").id]),
         geom_kind=geom_kind,
     )
 
 
-def _make_spec(config: SceneConfig, layout: list[Primitive]) -> mujoco.MjSpec:
+def make_spec(config: SceneConfig, layout: list[Primitive]) -> mujoco.MjSpec:
     spec = mujoco.MjSpec()
     spec.modelname = f"uav_nav_{config.kind}"
     configure_physics(spec, config.timestep)
@@ -279,8 +314,18 @@ def _box_is_free(table: np.ndarray, lo, hi) -> bool:
     return total == (d - a) * (e - b) * (f - c)
 
 
-def _grow_box(table: np.ndarray, seed, rng: np.random.Generator, max_cells=(8, 8, 5)):
-    """Grow an all-free box of voxels from ``seed``; returns inclusive (lo, hi) indices."""
+def _grow_box(table: np.ndarray, seed, rng: np.random.Generator, max_cells=(8, 8, 5), compiled: bool = True):
+    """Grow an all-free box of voxels from ``seed``; returns inclusive (lo, hi) indices.
+
+    Rounds try the six faces in a random order; the compiled round (``grid_kernels.grow_round``) and the
+    Python one below draw the same orders and grow the same box."""
+    fast = kernels() if compiled else None
+    if fast is not None:
+        lo, hi = np.array(seed, dtype=np.int64), np.array(seed, dtype=np.int64)
+        limit = np.asarray(max_cells, dtype=np.int64)
+        while fast.grow_round(table, lo, hi, rng.permutation(6), limit):
+            pass
+        return lo, hi
     shape = tuple(n - 1 for n in table.shape)
     lo, hi = [int(v) for v in seed], [int(v) for v in seed]
     grew = True

@@ -96,6 +96,11 @@ class VoxelSensor:
         self._visited: np.ndarray | None = np.zeros_like(self._padded) if "visited" in config.channels else None
         self._paths = _sight_lines(config.size) if config.visibility else None
 
+    def set_static(self, static_occupied: np.ndarray) -> None:
+        """Take a new static occupancy grid of the same shape (a new layout in the same model)."""
+        h = self._half
+        self._padded[h:-h, h:-h, h:-h] = static_occupied
+
     def reset(self) -> None:
         self._previous[:] = 0
         if self._visited is not None:
