@@ -310,3 +310,185 @@ def first_fit(lo, hi, placed_lo, placed_hi, area_lo, area_hi, gap) -> int:
         if ok:
             return c
     return -1
+
+
+@numba.njit(cache=True)
+def sphere_layer(layer, centres, radius, origin, voxel, lines, first) -> None:
+    """Mark in ``layer`` (a window whose first voxel is lattice index ``first``) the voxels of equal spheres
+    by ``occupancy.sphere_voxels``'s line rule and operations (the 3x3x3 block around each centre)."""
+    n = layer.shape[0]
+    step = voxel / lines
+    for s in range(centres.shape[0]):
+        cx, cy, cz = centres[s, 0], centres[s, 1], centres[s, 2]
+        base = np.floor((centres[s] - origin) / voxel)
+        for di in range(-1, 2):
+            for dj in range(-1, 2):
+                for dk in range(-1, 2):
+                    i, j, k = int(base[0]) + di, int(base[1]) + dj, int(base[2]) + dk
+                    wi, wj, wk = i - first[0], j - first[1], k - first[2]
+                    if wi < 0 or wi >= n or wj < 0 or wj >= n or wk < 0 or wk >= n or layer[wi, wj, wk]:
+                        continue
+                    x0, y0 = origin[0] + i * voxel, origin[1] + j * voxel
+                    hit = False
+                    for a in range(lines + 2):
+                        if a <= lines:
+                            dx = (x0 + a * step) - cx
+                        elif cx >= x0 and cx <= x0 + voxel:
+                            dx = 0.0
+                        else:
+                            continue
+                        for b in range(lines + 2):
+                            if b <= lines:
+                                dy = (y0 + b * step) - cy
+                            elif cy >= y0 and cy <= y0 + voxel:
+                                dy = 0.0
+                            else:
+                                continue
+                            r2 = radius * radius - (dx * dx + dy * dy)
+                            if r2 <= 0:
+                                continue
+                            half = np.sqrt(r2)
+                            k0 = np.floor((cz - half - origin[2]) / voxel + 1e-9)
+                            k1 = np.ceil((cz + half - origin[2]) / voxel - 1e-9)
+                            if k0 <= k and k < k1:
+                                hit = True
+                                break
+                        if hit:
+                            break
+                    if hit:
+                        layer[wi, wj, wk] = 1
+
+
+@numba.njit(cache=True)
+def advance_movers(pos, vel, lo, hi, speed, target, phase, centre, radius, bounce, orbit, waypoint, dt):
+    """``movers.MoverSet``'s three motion models for ``dt`` seconds, in place (the same operations);
+    returns which waypoint movers arrived (the caller draws their next targets)."""
+    for o in range(len(orbit)):
+        m = orbit[o]
+        omega = speed[m] / max(radius[m], 1e-9) if radius[m] > 1e-9 else 0.0
+        phase[o] = phase[o] + omega * dt
+        pos[m, 0] = centre[m, 0] + radius[m] * np.cos(phase[o])
+        pos[m, 1] = centre[m, 1] + radius[m] * np.sin(phase[o])
+    for m in bounce:
+        for a in range(3):
+            p = pos[m, a] + vel[m, a] * dt
+            v = vel[m, a]
+            over, under = p > hi[m, a], p < lo[m, a]
+            if over:
+                p = 2 * hi[m, a] - p
+            if under:
+                p = 2 * lo[m, a] - p
+            if over or under:
+                v = -v
+            pos[m, a] = min(max(p, lo[m, a]), hi[m, a])
+            vel[m, a] = v
+    arrived = np.zeros(len(waypoint), dtype=np.bool_)
+    for w in range(len(waypoint)):
+        m = waypoint[w]
+        d0, d1, d2 = target[w, 0] - pos[m, 0], target[w, 1] - pos[m, 1], target[w, 2] - pos[m, 2]
+        dist = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        step = speed[m] * dt
+        if dist <= step:
+            arrived[w] = True
+            pos[m, 0], pos[m, 1], pos[m, 2] = target[w, 0], target[w, 1], target[w, 2]
+        else:
+            scale = step / max(dist, 1e-12)
+            pos[m, 0], pos[m, 1], pos[m, 2] = pos[m, 0] + d0 * scale, pos[m, 1] + d1 * scale, pos[m, 2] + d2 * scale
+    return arrived
+
+
+@numba.njit(cache=True)
+def grow_box(table, seed, rng, max_cells):
+    """``scene._grow_box``: rounds of :func:`grow_round` in orders drawn from ``rng`` (numba's Generator
+    draws what NumPy's draws, from the same state)."""
+    lo = seed.copy()
+    hi = seed.copy()
+    while grow_round(table, lo, hi, rng.permutation(6), max_cells):
+        pass
+    return lo, hi
+
+
+@numba.njit(cache=True)
+def mover_region(table, cells, rng, origin, voxel, radius, orbit, max_cells, cap):
+    """``scene._plan_mover``'s search for a mover's free box (up to 30 grown boxes, the widest kept for an
+    orbit): (lo, hi) of the region its centre may take."""
+    best_lo, best_hi = np.zeros(3), np.zeros(3)
+    best_width = -np.inf
+    for _ in range(30):
+        lo_idx, hi_idx = grow_box(table, cells[rng.integers(0, len(cells))], rng, max_cells)
+        lo = origin + lo_idx * voxel + radius
+        hi = origin + (hi_idx + 1) * voxel - radius
+        width = min(min(hi[0] - lo[0], cap[0]), min(hi[1] - lo[1], cap[1]))
+        if width > best_width:
+            best_lo, best_hi, best_width = lo, hi, width
+        if not orbit or min(hi[0] - lo[0], hi[1] - lo[1]) >= 1.0:
+            break
+    return best_lo, best_hi
+
+
+@numba.njit(cache=True)
+def plan_movers(table, cells, rng, origin, voxel, radius, orbit, speed_lo, speed_hi, max_cells, cap):
+    """``scene._plan_mover`` for every mover in one call, drawing from ``rng`` in the same order: per mover
+    (speed, region lo, region hi, start) as rows of ``out`` (n, 10); returns (out, index of the first
+    mover without a free region or -1)."""
+    n = len(orbit)
+    out = np.zeros((n, 10))
+    for m in range(n):
+        speed = rng.uniform(speed_lo, speed_hi)
+        lo, hi = mover_region(table, cells, rng, origin, voxel, radius, orbit[m], max_cells, cap)
+        for a in range(3):
+            if hi[a] < lo[a] - 1e-9:
+                return out, m
+        hi = np.maximum(hi, lo)
+        if orbit[m]:
+            z = rng.uniform(lo[2], hi[2])
+            lo[2], hi[2] = z, z
+            r = min(hi[0] - lo[0], hi[1] - lo[1]) / 2
+            start = (lo + hi) / 2
+            start[0] += r
+        else:
+            start = lo + rng.random(3) * (hi - lo)
+        out[m, 0] = speed
+        out[m, 1:4] = lo
+        out[m, 4:7] = hi
+        out[m, 7:10] = start
+    return out, -1
+
+
+@numba.njit(cache=True)
+def spawn_masks(centres, movers, start_radius, goal_radius):
+    """Which voxel centres keep ``start_radius`` (a start) and ``goal_radius`` (a goal) from every mover."""
+    n = len(centres)
+    start_ok = np.ones(n, dtype=np.bool_)
+    goal_ok = np.ones(n, dtype=np.bool_)
+    for c in range(n):
+        for m in range(len(movers)):
+            d0, d1, d2 = centres[c, 0] - movers[m, 0], centres[c, 1] - movers[m, 1], centres[c, 2] - movers[m, 2]
+            gap = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+            if not gap >= start_radius:
+                start_ok[c] = False
+            if not gap >= goal_radius:
+                goal_ok[c] = False
+    return start_ok, goal_ok
+
+
+@numba.njit(cache=True)
+def draw_episode(cells, centres, starts, goal_ok, rng, distance, tolerance, attempts, free, offsets, costs):
+    """``spawn.sample_episode``'s draws: a start from ``starts``, a goal ``distance`` +- ``tolerance`` away
+    among ``goal_ok``, joined by an A* path; (start, goal, path), start -1 after ``attempts`` failures."""
+    chosen = np.empty(len(centres), dtype=np.int64)
+    for _ in range(attempts):
+        s = starts[rng.integers(0, len(starts))]
+        count = 0
+        for c in range(len(centres)):
+            d0, d1, d2 = centres[c, 0] - centres[s, 0], centres[c, 1] - centres[s, 1], centres[c, 2] - centres[s, 2]
+            if abs(np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - distance) <= tolerance and goal_ok[c]:
+                chosen[count] = c
+                count += 1
+        if count == 0:
+            continue
+        g = chosen[rng.integers(0, count)]
+        path = astar(free, offsets, costs, cells[s], cells[g])
+        if len(path):
+            return s, g, path
+    return -1, -1, np.empty((0, 3), dtype=np.int64)

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import LayoutError
-from .planning import kernels
+from .compiled import kernels
 from .scene_config import SceneConfig
 
 BOUNDARY_MARGIN = 0.6
@@ -92,6 +92,9 @@ class _Placer:
                 self._lo = np.concatenate([self._lo, lo[chosen]])
                 self._hi = np.concatenate([self._hi, hi[chosen]])
                 return
+        self.fail(field, index)
+
+    def fail(self, field: str, index: int) -> None:
         raise LayoutError(
             f"could not place element {index + 1} of SceneConfig.{field}="
             f"{self.config.active_count(field)} after {TRIES} tries: lower {field} or the obstacle sizes"
@@ -101,8 +104,20 @@ class _Placer:
         return float(self.rng.uniform(*pair))
 
 
-def generate_layout(config: SceneConfig, rng: np.random.Generator) -> list[Primitive]:
-    """Static obstacles of one random layout of ``config``'s kind, named ``{kind}_{i}``."""
+_FIELDS = ("n_tunnels", "n_walls", "n_floating", "n_pillars")
+"""Element counts in placing order (largest first: tunnels and walls are the hardest to fit)."""
+_KINDS = ("tunnel", "wall", "floating", "pillar")
+_TUNNEL_PARTS = ("left", "right", "roof")
+
+
+def generate_layout(config: SceneConfig, rng: np.random.Generator, compiled: bool = True) -> list[Primitive]:
+    """Static obstacles of one random layout of ``config``'s kind, named ``{kind}_{i}``.
+
+    Runs as ``layout_kernels.generate`` where numba is installed (the same draws and operations, the
+    same layout); ``compiled=False`` runs the Python reference below."""
+    fast = kernels("layout_kernels") if compiled else None
+    if fast is not None:
+        return _compiled_layout(fast, config, rng)
     placer = _Placer(config, rng)
     height = config.arena_size[2]
 
@@ -145,8 +160,41 @@ def generate_layout(config: SceneConfig, rng: np.random.Generator) -> list[Primi
         parts.append(Primitive(f"tunnel_{i}_roof", "tunnel", "box", (x, y, inner_h + t / 2), roof_half))
         return parts
 
-    # largest first: tunnels and walls are the hardest to fit
-    for field, make in (("n_tunnels", tunnel), ("n_walls", wall), ("n_floating", floating), ("n_pillars", pillar)):
+    for field, make in zip(_FIELDS, (tunnel, wall, floating, pillar)):
         for i in range(config.active_count(field)):
             placer.place(field, i, make)
     return placer.placed
+
+
+def _compiled_layout(fast, config: SceneConfig, rng: np.random.Generator) -> list[Primitive]:
+    placer = _Placer(config, rng)
+    counts = np.array([config.active_count(f) for f in _FIELDS], dtype=np.int64)
+    ranges = np.array(
+        [
+            config.wall_length_range,
+            config.wall_height_range,
+            config.pillar_radius_range,
+            config.floating_size_range,
+            config.tunnel_length_range,
+        ],
+        dtype=float,
+    )
+    rows, failed_kind, failed_index = fast.generate(
+        rng, counts, ranges, float(config.arena_size[2]), float(config.wall_thickness),
+        np.array(config.tunnel_inner, dtype=float), placer.lo, placer.hi, GAP, TRIES // placer.CANDIDATES + 1,
+        placer.CANDIDATES,
+    )  # fmt: skip
+    if failed_kind >= 0:
+        placer.fail(_FIELDS[failed_kind], int(failed_index))
+    out, seen = [], [0, 0, 0, 0]
+    for row in rows.tolist():
+        kind = int(row[0])
+        if kind == 0:  # three parts per tunnel
+            i, part = divmod(seen[0], 3)
+            name = f"tunnel_{i}_{_TUNNEL_PARTS[part]}"
+        else:
+            name = f"{_KINDS[kind]}_{seen[kind]}"
+        seen[kind] += 1
+        shape = "cylinder" if _KINDS[kind] == "pillar" else "box"
+        out.append(Primitive(name, _KINDS[kind], shape, tuple(row[1:4]), tuple(row[4:7]), row[7]))
+    return out

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .compiled import kernels
+
 MODEL_CODES = {"bounce": 0, "orbit": 1, "waypoints": 2}
 
 
@@ -43,12 +45,19 @@ class MoverSet:
         self._waypoint = np.flatnonzero(codes == 2)
         self.centre = 0.5 * (self.lo + self.hi)
         self.orbit_radius = np.minimum(self.hi[:, 0] - self.lo[:, 0], self.hi[:, 1] - self.lo[:, 1]) / 2.0
+        self._initial: tuple | None = None
         self.reset()
 
     def __len__(self) -> int:
         return len(self.plans)
 
     def reset(self) -> np.ndarray:
+        """Back to the initial state (the same after every reset); returns the start positions."""
+        if self._initial is not None:
+            pos, vel, phase, target, rng_state = self._initial
+            self.pos, self.vel, self.phase, self.target = pos.copy(), vel.copy(), phase.copy(), target.copy()
+            self._rng.bit_generator.state = rng_state
+            return self.pos.copy()
         self._rng = np.random.default_rng(self._seed)
         n = len(self.plans)
         self.pos = np.array([p.start for p in self.plans], dtype=float).reshape(n, 3)
@@ -61,12 +70,23 @@ class MoverSet:
         offset = self.pos[self._orbit] - self.centre[self._orbit]
         self.phase = np.arctan2(offset[:, 1], offset[:, 0]) if len(self._orbit) else np.zeros(0)
         self.target = self._draw_targets(self._waypoint)
+        self._initial = (self.pos.copy(), self.vel.copy(), self.phase.copy(), self.target.copy(),
+                         self._rng.bit_generator.state)
         return self.pos.copy()
 
     def _draw_targets(self, idx: np.ndarray) -> np.ndarray:
         return self.lo[idx] + self._rng.random((len(idx), 3)) * (self.hi[idx] - self.lo[idx])
 
     def advance(self, dt: float) -> np.ndarray:
+        fast = kernels()
+        if fast is not None:
+            arrived = fast.advance_movers(
+                self.pos, self.vel, self.lo, self.hi, self.speed, self.target, self.phase, self.centre,
+                self.orbit_radius, self._bounce, self._orbit, self._waypoint, dt,
+            )  # fmt: skip
+            if arrived.any():
+                self.target[arrived] = self._draw_targets(self._waypoint[arrived])
+            return self.pos
         if len(self._bounce):
             self._advance_bounce(self._bounce, dt)
         if len(self._orbit):

@@ -19,6 +19,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from .compiled import kernels
 from .grid import VoxelGrid
 
 _DOWN = np.array([0.0, 0.0, -1.0])
@@ -282,8 +283,6 @@ def rasterise(
     Boxes and cylinders go through the compiled kernel ``grid_kernels.raster_primitives`` where numba is
     installed (the same line rule and operations; ``tests/test_occupancy.py`` compares them), the rest
     through :func:`voxelise`."""
-    from .planning import kernels
-
     occupied = np.zeros(grid.shape, dtype=bool)
     ids = np.asarray(geom_ids, dtype=int).reshape(-1)
     fast = kernels()

@@ -7,7 +7,7 @@ distance, which is admissible and consistent, so the returned length is optimal 
 
 The search and the labelling of connected regions run as compiled kernels (``grid_kernels``, numba)
 where numba is installed; the Python code here is the reference they are tested against and the
-fallback without numba (``UAV_MUJOCO_PURE_PYTHON=1`` forces it).
+fallback without numba (see ``compiled``).
 """
 
 from __future__ import annotations
@@ -16,25 +16,15 @@ import functools
 import heapq
 import itertools
 import math
-import os
 
 import numpy as np
 
+from .compiled import kernels
+
 OFFSETS = np.array([d for d in itertools.product((-1, 0, 1), repeat=3) if d != (0, 0, 0)], dtype=int)
-_COSTS = np.sqrt(np.abs(OFFSETS).sum(axis=1))
+COSTS = np.sqrt(np.abs(OFFSETS).sum(axis=1))
+_COSTS = COSTS
 _SQ2, _SQ3 = math.sqrt(2.0), math.sqrt(3.0)
-
-
-@functools.cache
-def kernels():
-    """The compiled kernels module, or None without numba (or with UAV_MUJOCO_PURE_PYTHON=1)."""
-    if os.environ.get("UAV_MUJOCO_PURE_PYTHON", "") not in ("", "0"):
-        return None
-    try:
-        from . import grid_kernels
-    except ImportError:
-        return None
-    return grid_kernels
 
 
 def octile(a, b) -> float:
@@ -118,12 +108,15 @@ def erode(free: np.ndarray, cells: int) -> np.ndarray:
     """Free voxels whose (2*cells+1)^3 neighbourhood is free (outside the grid counts as occupied).
 
     A box minimum filter is separable: it is applied one axis at a time."""
-    out = free.copy()
+    out = np.array(free, dtype=bool)
     for _ in range(cells):
         for axis in range(3):
-            up = [0, 0, 0]
-            up[axis] = 1
-            out = out & _shift(out, up) & _shift(out, [-u for u in up])
+            a = np.moveaxis(out, axis, 0)
+            b = a.copy()
+            b[:-1] &= a[1:]
+            b[1:] &= a[:-1]
+            b[0] = b[-1] = False
+            out = np.moveaxis(b, 0, axis)
     return out
 
 
@@ -135,7 +128,8 @@ class GridPlanner:
     def __init__(self, occupied: np.ndarray, compiled: bool = True):
         self.free = np.ascontiguousarray(~np.asarray(occupied, dtype=bool))
         self.shape = self.free.shape
-        self._compiled = compiled and kernels() is not None
+        self.compiled = compiled and kernels() is not None
+        """Whether the compiled kernels search (numba installed and ``compiled``)."""
         strides = np.array([self.shape[1] * self.shape[2], self.shape[2], 1])
         self._flat_offsets = (OFFSETS @ strides).tolist()
         self._strides = strides
@@ -150,7 +144,7 @@ class GridPlanner:
         start, goal = tuple(int(v) for v in start), tuple(int(v) for v in goal)
         if not (self._inside(start) and self._inside(goal)) or not (self.free[start] and self.free[goal]):
             return None
-        if self._compiled:
+        if self.compiled:
             path = kernels().astar(self.free, OFFSETS, _COSTS, np.array(start), np.array(goal))
             return [(int(i), int(j), int(k)) for i, j, k in path.tolist()] if len(path) else None
         s, g = self._flat(start), self._flat(goal)

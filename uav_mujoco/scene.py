@@ -19,7 +19,8 @@ from .grid import VoxelGrid
 from .layout import Primitive, generate_layout
 from .movers import MoverPlan, MoverSet
 from .occupancy import collision_geoms, rasterise
-from .planning import kernels, largest_component
+from .compiled import kernels
+from .planning import largest_component
 from .scene_config import SceneConfig
 from .uav_body import UAV_BODY, UAV_COLLISION, add_mover, add_uav, configure_physics
 
@@ -135,7 +136,7 @@ def build_scene(config: SceneConfig, rng: np.random.Generator, reuse: ReusedMode
         )
     free_cells = np.argwhere(region)
     table = _summed_volume(region)
-    plans = [_plan_mover(config, grid, table, free_cells, i, rng) for i in range(config.n_movers)]
+    plans = _plan_movers(config, grid, table, free_cells, rng)
     movers = MoverSet(plans, seed=int(rng.integers(2**31)))
     model.body_pos[handles["mover_bodies"]] = np.array([plan.start for plan in plans], dtype=float).reshape(-1, 3)
     if reuse is None:
@@ -260,6 +261,32 @@ def _add_primitive(spec: mujoco.MjSpec, p: Primitive) -> None:
     )
 
 
+_MAX_CELLS = (8, 8, 5)
+"""Largest mover region in voxels per axis."""
+_EXTENT_CAP = (4.0, 4.0, 2.0)
+
+
+def _plan_movers(
+    config: SceneConfig, grid: VoxelGrid, table: np.ndarray, cells: np.ndarray, rng: np.random.Generator, compiled=True
+) -> list[MoverPlan]:
+    """Every mover's plan (``_plan_mover``), in one call of ``grid_kernels.plan_movers`` where numba is
+    installed: numba's Generator draws from ``rng``'s state what NumPy draws, so both give the same plans."""
+    fast = kernels() if compiled else None
+    if fast is None:
+        return [_plan_mover(config, grid, table, cells, i, rng) for i in range(config.n_movers)]
+    motions = [config.mover_motions[i % len(config.mover_motions)] for i in range(config.n_movers)]
+    rows, failed = fast.plan_movers(
+        table, cells, rng, grid.lo, grid.voxel, config.mover_radius, np.array([m == "orbit" for m in motions]),
+        *config.mover_speed_range, np.array(_MAX_CELLS), np.array(_EXTENT_CAP),
+    )  # fmt: skip
+    if failed >= 0:
+        raise LayoutError(f"no free region for mover {failed}: lower SceneConfig.mover_radius or obstacle counts")
+    return [
+        MoverPlan(motion, tuple(row[1:4]), tuple(row[4:7]), float(row[0]), tuple(row[7:10]))
+        for motion, row in zip(motions, rows.tolist())
+    ]
+
+
 def _plan_mover(
     config: SceneConfig, grid: VoxelGrid, table: np.ndarray, cells: np.ndarray, index: int, rng: np.random.Generator
 ) -> MoverPlan:
@@ -268,11 +295,12 @@ def _plan_mover(
     speed = float(rng.uniform(*config.mover_speed_range))
     r = config.mover_radius
     best = None
+    origin = grid.lo
     for _ in range(30):
-        lo_idx, hi_idx = _grow_box(table, cells[rng.integers(len(cells))], rng)
-        lo = grid.lo + lo_idx * grid.voxel + r
-        hi = grid.lo + (hi_idx + 1) * grid.voxel - r
-        extent = np.minimum(hi - lo, [4.0, 4.0, 2.0])
+        lo_idx, hi_idx = _grow_box(table, cells[rng.integers(len(cells))], rng, compiled=False)
+        lo = origin + lo_idx * grid.voxel + r
+        hi = origin + (hi_idx + 1) * grid.voxel - r
+        extent = np.minimum(hi - lo, _EXTENT_CAP)
         if best is None or extent[:2].min() > best[2][:2].min():
             best = (lo, hi, extent)
         if motion != "orbit" or min(hi[:2] - lo[:2]) >= 1.0:
@@ -314,18 +342,14 @@ def _box_is_free(table: np.ndarray, lo, hi) -> bool:
     return total == (d - a) * (e - b) * (f - c)
 
 
-def _grow_box(table: np.ndarray, seed, rng: np.random.Generator, max_cells=(8, 8, 5), compiled: bool = True):
+def _grow_box(table: np.ndarray, seed, rng: np.random.Generator, max_cells=_MAX_CELLS, compiled: bool = True):
     """Grow an all-free box of voxels from ``seed``; returns inclusive (lo, hi) indices.
 
-    Rounds try the six faces in a random order; the compiled round (``grid_kernels.grow_round``) and the
-    Python one below draw the same orders and grow the same box."""
+    Rounds try the six faces in a random order; the compiled ``grid_kernels.grow_box`` and the Python
+    loop below draw the same orders and grow the same box."""
     fast = kernels() if compiled else None
     if fast is not None:
-        lo, hi = np.array(seed, dtype=np.int64), np.array(seed, dtype=np.int64)
-        limit = np.asarray(max_cells, dtype=np.int64)
-        while fast.grow_round(table, lo, hi, rng.permutation(6), limit):
-            pass
-        return lo, hi
+        return fast.grow_box(table, np.array(seed, dtype=np.int64), rng, np.asarray(max_cells, dtype=np.int64))
     shape = tuple(n - 1 for n in table.shape)
     lo, hi = [int(v) for v in seed], [int(v) for v in seed]
     grew = True

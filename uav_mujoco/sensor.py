@@ -29,6 +29,7 @@ import numpy as np
 from .errors import check_int_range, fail
 from .grid import VoxelGrid
 from .occupancy import sphere_voxels, voxelise
+from .compiled import kernels
 
 MAP_CHANNELS = ("occupancy", "movers", "previous", "occluded", "visited")
 
@@ -172,6 +173,12 @@ class VoxelSensor:
         near = np.all((pos + self._rbound[:, None] > lo) & (pos - self._rbound[:, None] < hi), axis=1)
         layer = np.zeros((self.config.size,) * 3, dtype=np.uint8)
         if not near.any():
+            return layer
+        fast = kernels() if self._sphere_radius is not None else None
+        if fast is not None:
+            fast.sphere_layer(
+                layer, pos[near], self._sphere_radius, self.grid.lo, self.grid.voxel, self.config.lines_per_voxel, first
+            )
             return layer
         if self._sphere_radius is not None:
             cells = sphere_voxels(pos[near], self._sphere_radius, self.grid, self.config.lines_per_voxel) - first

@@ -8,7 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import LayoutError
-from .planning import GridPlanner, erode
+from .compiled import kernels
+from .planning import COSTS, OFFSETS, GridPlanner, erode
 from .scene import Scene
 
 ATTEMPTS = 50
@@ -64,23 +65,32 @@ def sample_episode(
     if not len(cells):
         raise LayoutError(f"no free voxel with spawn_clearance={clearance} m in this scene: lower it")
     centres = grid.centre_of(cells)
-    start_ok = np.ones(len(cells), dtype=bool)
-    goal_ok = np.ones(len(cells), dtype=bool)
-    for point in np.asarray(avoid, dtype=float).reshape(-1, 3):
-        gap = np.linalg.norm(centres - point, axis=1)
-        start_ok &= gap >= avoid_radius
-        goal_ok &= gap >= goal_avoid_radius
+    movers = np.asarray(avoid, dtype=float).reshape(-1, 3)
+    planner = planner or GridPlanner(scene.occupied)
+    fast = kernels() if planner.compiled else None
+    if fast is not None:
+        start_ok, goal_ok = fast.spawn_masks(centres, movers, avoid_radius, goal_avoid_radius)
+    else:
+        gap = np.linalg.norm(centres[:, None, :] - movers[None, :, :], axis=2)  # (cells, movers)
+        start_ok, goal_ok = np.all(gap >= avoid_radius, axis=1), np.all(gap >= goal_avoid_radius, axis=1)
     starts = np.flatnonzero(start_ok)
     if not len(starts):
         raise LayoutError(f"no start voxel {avoid_radius} m away from the movers: lower mover_clearance")
-    planner = planner or GridPlanner(scene.occupied)
-    for _ in range(ATTEMPTS):
-        s = int(rng.choice(starts))
-        gap = np.linalg.norm(centres - centres[s], axis=1)
-        goals = np.flatnonzero((np.abs(gap - distance) <= tolerance) & goal_ok)
+    if fast is not None:  # the loop below, compiled: numba's Generator draws what NumPy's would
+        s, g, path_array = fast.draw_episode(
+            cells, centres, starts, goal_ok, rng, distance, tolerance, ATTEMPTS, planner.free, OFFSETS, COSTS
+        )
+        if s >= 0:
+            path = [(int(i), int(j), int(k)) for i, j, k in path_array.tolist()]
+            return Episode(centres[s].copy(), centres[g].copy(), path, planner.path_length(path) * grid.voxel)
+    # starts[rng.integers(n)] draws what rng.choice(starts) draws, without its overhead
+    for _ in range(0 if fast is not None else ATTEMPTS):
+        s = int(starts[rng.integers(len(starts))])
+        distance_to = np.linalg.norm(centres - centres[s], axis=1)
+        goals = np.flatnonzero((np.abs(distance_to - distance) <= tolerance) & goal_ok)
         if not len(goals):
             continue
-        g = int(rng.choice(goals))
+        g = int(goals[rng.integers(len(goals))])
         path = planner.plan(cells[s], cells[g])
         if path is None:
             continue
