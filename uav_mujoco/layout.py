@@ -11,8 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import LayoutError
 from .compiled import kernels
+from .errors import LayoutError
 from .scene_config import SceneConfig
 
 BOUNDARY_MARGIN = 0.6

@@ -70,8 +70,13 @@ class MoverSet:
         offset = self.pos[self._orbit] - self.centre[self._orbit]
         self.phase = np.arctan2(offset[:, 1], offset[:, 0]) if len(self._orbit) else np.zeros(0)
         self.target = self._draw_targets(self._waypoint)
-        self._initial = (self.pos.copy(), self.vel.copy(), self.phase.copy(), self.target.copy(),
-                         self._rng.bit_generator.state)
+        self._initial = (
+            self.pos.copy(),
+            self.vel.copy(),
+            self.phase.copy(),
+            self.target.copy(),
+            self._rng.bit_generator.state,
+        )
         return self.pos.copy()
 
     def _draw_targets(self, idx: np.ndarray) -> np.ndarray:

@@ -14,12 +14,12 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
+from .compiled import kernels
 from .errors import LayoutError
 from .grid import VoxelGrid
 from .layout import Primitive, generate_layout
 from .movers import MoverPlan, MoverSet
 from .occupancy import collision_geoms, rasterise
-from .compiled import kernels
 from .planning import largest_component
 from .scene_config import SceneConfig
 from .uav_body import UAV_BODY, UAV_COLLISION, add_mover, add_uav, configure_physics

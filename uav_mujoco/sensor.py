@@ -26,10 +26,10 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from .compiled import kernels
 from .errors import check_int_range, fail
 from .grid import VoxelGrid
 from .occupancy import sphere_voxels, voxelise
-from .compiled import kernels
 
 MAP_CHANNELS = ("occupancy", "movers", "previous", "occluded", "visited")
 

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import LayoutError
 from .compiled import kernels
+from .errors import LayoutError
 from .planning import COSTS, OFFSETS, GridPlanner, erode
 from .scene import Scene
 
