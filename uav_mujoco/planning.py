@@ -144,8 +144,9 @@ class GridPlanner:
         start, goal = tuple(int(v) for v in start), tuple(int(v) for v in goal)
         if not (self._inside(start) and self._inside(goal)) or not (self.free[start] and self.free[goal]):
             return None
-        if self.compiled:
-            path = kernels().astar(self.free, OFFSETS, _COSTS, np.array(start), np.array(goal))
+        fast = kernels() if self.compiled else None
+        if fast is not None:
+            path = fast.astar(self.free, OFFSETS, _COSTS, np.array(start), np.array(goal))
             return [(int(i), int(j), int(k)) for i, j, k in path.tolist()] if len(path) else None
         s, g = self._flat(start), self._flat(goal)
         ny, nz = self.shape[1], self.shape[2]

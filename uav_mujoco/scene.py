@@ -120,7 +120,7 @@ def build_scene(config: SceneConfig, rng: np.random.Generator, reuse: ReusedMode
             handles = _handles(config, model, layout)
         else:
             spec, model, data, first = reuse.place(layout, make_spec)
-            if first:
+            if first or reuse.handles is None:
                 reuse.handles = _handles(config, model, layout)
             handles = reuse.handles
         static_geoms = handles["static_geoms"]

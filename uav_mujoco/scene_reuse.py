@@ -35,9 +35,10 @@ class ReusedModel:
 
     def __init__(self, config: SceneConfig):
         self.config = config
-        self.spec: mujoco.MjSpec | None = None
-        self.model: mujoco.MjModel | None = None
-        self.data: mujoco.MjData | None = None
+        # None until the first layout compiles them (mujoco has no type information: any value type-checks)
+        self.spec: mujoco.MjSpec = None
+        self.model: mujoco.MjModel = None
+        self.data: mujoco.MjData = None
         """Scratch data for the scene builder's kinematics (the env keeps its own)."""
         self.handles: dict | None = None
         """What ``scene`` derives once from the compiled model (ids, kinds); set by the scene builder."""
@@ -111,4 +112,4 @@ class ReusedModel:
         return {"config": self.config}
 
     def __setstate__(self, state: dict) -> None:
-        self.__init__(state["config"])
+        self.__dict__.update(ReusedModel(state["config"]).__dict__)

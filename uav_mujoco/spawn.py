@@ -91,10 +91,10 @@ def sample_episode(
         if not len(goals):
             continue
         g = int(goals[rng.integers(len(goals))])
-        path = planner.plan(cells[s], cells[g])
-        if path is None:
+        found = planner.plan(cells[s], cells[g])
+        if found is None:
             continue
-        return Episode(centres[s].copy(), centres[g].copy(), path, planner.path_length(path) * grid.voxel)
+        return Episode(centres[s].copy(), centres[g].copy(), found, planner.path_length(found) * grid.voxel)
     raise LayoutError(
         f"no reachable start/goal pair {distance} +- {tolerance} m apart in {ATTEMPTS} draws: "
         "lower target_distance or raise distance_tolerance"
