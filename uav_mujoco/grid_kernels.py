@@ -492,3 +492,23 @@ def draw_episode(cells, centres, starts, goal_ok, rng, distance, tolerance, atte
         if len(path):
             return s, g, path
     return -1, -1, np.empty((0, 3), dtype=np.int64)
+
+
+@numba.njit(cache=True)
+def refit_tree(aabb, child, slot, centre, half) -> None:
+    """Refit a body's bounding-volume tree in place: leaf ``n`` with ``slot[n] >= 0`` takes the box
+    (``centre``, ``half``)[slot[n]], other leaves keep theirs, every inner node becomes the union of its
+    two children (children follow their parent in MuJoCo's node order)."""
+    for n in range(len(aabb) - 1, -1, -1):
+        a, b = child[n, 0], child[n, 1]
+        if a < 0:
+            s = slot[n]
+            if s >= 0:
+                aabb[n, :3] = centre[s]
+                aabb[n, 3:] = half[s]
+            continue
+        for k in range(3):
+            lo = min(aabb[a, k] - aabb[a, 3 + k], aabb[b, k] - aabb[b, 3 + k])
+            hi = max(aabb[a, k] + aabb[a, 3 + k], aabb[b, k] + aabb[b, 3 + k])
+            aabb[n, k] = (lo + hi) / 2
+            aabb[n, 3 + k] = (hi - lo) / 2

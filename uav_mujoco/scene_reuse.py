@@ -10,9 +10,10 @@ writes each layout's poses and sizes into the model:
   computes them for boxes and cylinders;
 - ``geom_sameframe`` is cleared once for the obstacles: a geom compiled at its body's origin would
   otherwise keep taking its pose from the body and never move;
-- the mid-phase is disabled (``mjDSBL_MIDPHASE``): it culls geom pairs with the bounding-volume
-  hierarchy built at compile time, which a re-posed geom no longer matches. Without it every pair the
-  broad phase keeps is tested on the geoms' own bounding data, which is current.
+- the world body's bounding-volume tree (``bvh_aabb``), which the collision mid-phase and ``mj_ray``
+  use to cull geoms, is refitted: the obstacles' leaves take their new boxes and every inner node the
+  union of its children (the compiler's boxes, recomputed; the tree's shape stays, so culling is a little
+  looser but never misses a geom).
 
 ``tests/test_scene_reuse.py`` checks these fields against a model compiled for the same layout and that
 contacts follow re-posed obstacles (probe bodies collide at the new places, not at the old ones).
@@ -24,10 +25,23 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from .compiled import kernels
 from .layout import Primitive
+from .occupancy import world_aabbs
 from .scene_config import SceneConfig
 
 _BOX, _CYLINDER = int(mujoco.mjtGeom.mjGEOM_BOX), int(mujoco.mjtGeom.mjGEOM_CYLINDER)
+
+
+def _world_tree(model: mujoco.MjModel, geoms: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
+    """(first node, children (n, 2), slot per node: the index in ``geoms`` of a leaf's geom or -1) of the
+    world body's bounding-volume tree."""
+    start, count = int(model.body_bvhadr[0]), int(model.body_bvhnum[0])
+    child = model.bvh_child[start : start + count].astype(np.int64)
+    node_geom = model.bvh_nodeid[start : start + count] + model.body_geomadr[0]
+    where = {int(g): i for i, g in enumerate(geoms)}
+    slot = np.array([where.get(int(g), -1) if child[n, 0] < 0 else -1 for n, g in enumerate(node_geom)], dtype=np.int64)
+    return start, child, slot
 
 
 class ReusedModel:
@@ -46,6 +60,7 @@ class ReusedModel:
         self._geoms = np.zeros(0, dtype=int)
         self._cylinder = np.zeros(0, dtype=bool)
         self._spec_state: tuple | None = None
+        self._tree: tuple = (0, np.zeros((0, 2), dtype=np.int64), np.zeros(0, dtype=np.int64))
 
     def place(self, layout: list[Primitive], make_spec) -> tuple[mujoco.MjSpec, mujoco.MjModel, mujoco.MjData, bool]:
         """The model with ``layout``'s obstacles in place, kinematics done: (spec, model, data, first), where
@@ -60,7 +75,7 @@ class ReusedModel:
             self._geoms = np.array([self.model.geom(n).id for n in names], dtype=int)
             self._cylinder = self.model.geom_type[self._geoms] == _CYLINDER
             self.model.geom_sameframe[self._geoms] = 0
-            self.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_MIDPHASE)
+            self._tree = _world_tree(self.model, self._geoms)
         elif names != self._names:
             raise ValueError(
                 f"layout elements {names} differ from the compiled model's {self._names}: a reused model "
@@ -68,8 +83,30 @@ class ReusedModel:
             )
         else:
             self._write(layout)
+            mujoco.mj_kinematics(self.model, self.data)
+            self._refit_tree()
+            return self.spec, self.model, self.data, first
         mujoco.mj_kinematics(self.model, self.data)
         return self.spec, self.model, self.data, first
+
+    def _refit_tree(self) -> None:
+        start, child, slot = self._tree
+        aabb = self.model.bvh_aabb[start : start + len(child)]
+        lo, hi = world_aabbs(self.model, self.data, self._geoms)
+        centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        fast = kernels()
+        if fast is not None:
+            fast.refit_tree(aabb, child, slot, centre, half)
+            return
+        for n in range(len(child) - 1, -1, -1):
+            a, b = child[n]
+            if a < 0:
+                if slot[n] >= 0:
+                    aabb[n] = np.concatenate([centre[slot[n]], half[slot[n]]])
+                continue
+            box_lo = np.minimum(aabb[a, :3] - aabb[a, 3:], aabb[b, :3] - aabb[b, 3:])
+            box_hi = np.maximum(aabb[a, :3] + aabb[a, 3:], aabb[b, :3] + aabb[b, 3:])
+            aabb[n] = np.concatenate([(box_lo + box_hi) / 2, (box_hi - box_lo) / 2])
 
     def _write(self, layout: list[Primitive]) -> None:
         m, ids, cyl = self.model, self._geoms, self._cylinder
