@@ -1,10 +1,19 @@
 """Env speed: step, map build and reset, single process, random actions.
 
-    python benchmarks/bench_env.py [--steps 5000]
+    python benchmarks/bench_env.py [--steps 5000] [--seconds 5]
 
 Step is timed without resets; the share of a step spent in physics (substeps), the map build and the
 rest is measured on the same states. The naive reference, mj_multiRay from the UAV to all 3,375 voxel
 centres, is timed in the same run.
+
+Reset is timed as the env does it (one compiled model re-posed per layout, ``EnvConfig.reuse_model``)
+and, as the reference, compiling a new model every reset (``reuse_model=False``); both give the same
+episodes. "random, resets included" is the rate of a loop of random actions that resets whenever an
+episode ends (terminated, or the time limit), for ``--seconds`` per scene.
+
+Peers in the same run, where installed (they are not dependencies; ``pip install --no-deps pyflyt==0.29.0
+pybullet pettingzoo``: PyFlyt pins numpy<2 but runs on numpy 2 here): PyFlyt's QuadX-Waypoints-v4 under
+the same random-action loop.
 """
 
 from __future__ import annotations
@@ -34,9 +43,35 @@ def step_times(env, steps: int) -> list[float]:
     return times
 
 
+def random_rate(env: gym.Env, seconds: float) -> float:
+    """Env steps/s of random actions, resets included (``env`` under its TimeLimit)."""
+    env.action_space.seed(0)
+    env.reset(seed=0)
+    steps, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        steps += 1
+        if terminated or truncated:
+            env.reset()
+    return steps / (time.perf_counter() - start)
+
+
+def pyflyt_rate(seconds: float) -> float | None:
+    try:
+        import PyFlyt.gym_envs  # noqa: F401  (registers the ids)
+    except ImportError:
+        return None
+    env = gym.make("PyFlyt/QuadX-Waypoints-v4")
+    try:
+        return random_rate(env, seconds)
+    finally:
+        env.close()
+
+
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__)
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--steps", type=int, default=5000)
+    p.add_argument("--seconds", type=float, default=5.0, help="per scene, for the rates with resets")
     args = p.parse_args()
     rows = {}
     for name in ("perm1", "perm6", "complex"):
@@ -44,7 +79,13 @@ def main() -> None:
         env.action_space.seed(0)
         rows[f"{name}: step"] = 1000 * statistics.median(step_times(env, args.steps))
         seeds = iter(range(10_000))
-        rows[f"{name}: reset"] = median_ms(lambda: env.reset(seed=next(seeds)), 100)
+        rows[f"{name}: reset"] = median_ms(lambda: env.reset(seed=next(seeds)), 300)
+        if name != "perm1":
+            compiled = uav_mujoco.UavNavEnv(permutation=name, reuse_model=False)
+            rows[f"{name}: reset, new model compiled each time (reference)"] = median_ms(
+                lambda: compiled.reset(seed=next(seeds)), 100
+            )
+        rows[f"{name}: random steps/s, resets included"] = random_rate(gym.make(uav_mujoco.ENV_IDS[name]), args.seconds)
         if name == "perm6":
             env.reset(seed=1)
             for _ in range(3):
@@ -77,6 +118,12 @@ def main() -> None:
     rows["map build / multiRay reference"] = (
         rows["perm6: map build alone"] / rows["reference: mj_multiRay to 3,375 voxel centres"]
     )
+    peer = pyflyt_rate(args.seconds)
+    if peer is None:
+        print("PyFlyt not installed: no peer in this run")
+    else:
+        rows["PyFlyt QuadX-Waypoints-v4: random steps/s, resets included"] = peer
+        rows["perm6 / PyFlyt (random steps/s, resets included)"] = rows["perm6: random steps/s, resets included"] / peer
     report("env", rows, unit="(ms unless named)")
 
 

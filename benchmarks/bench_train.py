@@ -1,50 +1,125 @@
-"""End-to-end ``learn()`` throughput (env steps/s) of PPO, DQN and DDPG with the default extractor.
+"""Learner throughput: ``learn()`` env steps/s of PPO, DQN and DDPG where the curriculum trains them.
 
-    python benchmarks/bench_train.py [--steps-ppo 16384] [--steps-offpolicy 3000] [--no-tune]
+    python benchmarks/bench_train.py                          # permutations 1, 2, 6; paper and tuned presets
+    python benchmarks/bench_train.py --permutations perm6 --variants tuned --algorithms ddpg
+    python benchmarks/bench_train.py --contention-only        # torch threads next to a busy process
 
-Paper hyperparameters (Table II presets), permutation 1, this machine; torch threads = 2.
-The first rollout/learning_starts part is timed too, so the figures are end to end.
+Each figure is the steady rate: a warm-up ``learn()`` (a first PPO rollout and update, the off-policy
+``learning_starts`` random steps and a first batch of updates) runs untimed, then a further ``learn()``
+of the same model is timed. Every measurement runs in a fresh process with ``OMP_WAIT_POLICY=PASSIVE``
+and torch at 2 threads (what ``training/run_curriculum.py`` sets), the glibc malloc tuning of
+``uav_mujoco.agents.allocator`` on. DDPG's tuned preset is measured as committed and with
+``policy.share_extractor = true`` (one extractor trained by the critic, ``DDPGTwoRates``).
+
+The contention part times DQN (tuned, permutation 1) while another process keeps one core busy, with
+torch at 2 threads and OpenMP's default (spinning) wait policy, at 2 threads with the passive policy
+(the trainer's choice), and at 1 thread; and the same three without the busy process.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import subprocess
+import sys
 import time
 
-import torch
-
-from uav_mujoco.agents.allocator import tune_malloc
-from uav_mujoco.agents.factory import build_model, make_vec_env
-from uav_mujoco.agents.presets import load_preset, merge
+STEPS = {"ppo": 4096, "dqn": 1500, "ddpg": 800}
+"""Timed env steps per measurement (after the warm-up)."""
 
 
-def measure(algorithm: str, steps: int, seed: int = 0, **preset_changes) -> float:
-    preset = merge(load_preset(algorithm), preset_changes) if preset_changes else load_preset(algorithm)
-    venv = make_vec_env("perm1", preset, seed)
-    model = build_model(preset, venv, seed)
-    start = time.perf_counter()
-    model.learn(total_timesteps=steps)
-    rate = model.num_timesteps / (time.perf_counter() - start)
+def measure(algorithm: str, variant: str, permutation: str, steps: int, changes: dict) -> float:
+    import torch
+
+    from uav_mujoco.agents.allocator import tune_malloc
+    from uav_mujoco.agents.factory import build_model, make_vec_env
+    from uav_mujoco.agents.presets import load_preset, merge
+
+    tune_malloc()
+    torch.set_num_threads(int(os.environ.get("BENCH_TORCH_THREADS", "2")))
+    preset = merge(load_preset(algorithm, variant), changes) if changes else load_preset(algorithm, variant)
+    venv = make_vec_env(permutation, preset, seed=0)
+    model = build_model(preset, venv, seed=0)
+    hyper = preset["hyperparameters"]
+    if algorithm == "ppo":
+        warmup = hyper["n_steps"] * preset["n_envs"]
+    else:
+        warmup = hyper.get("learning_starts", 1000) + 200
+    model.learn(total_timesteps=warmup)
+    start, before = time.perf_counter(), model.num_timesteps
+    model.learn(total_timesteps=steps, reset_num_timesteps=False)
+    rate = (model.num_timesteps - before) / (time.perf_counter() - start)
     venv.close()
     return rate
 
 
+def run_one(spec: dict, env: dict | None = None) -> float:
+    """``measure`` in a fresh process (OpenMP reads its settings at start-up)."""
+    command = [sys.executable, __file__, "--one", json.dumps(spec)]
+    out = subprocess.run(command, env={**os.environ, **(env or {})}, capture_output=True, text=True, check=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def busy_process() -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-c", "while True: pass"])
+
+
+def contention(steps: int) -> dict[str, float]:
+    spec = {"algorithm": "dqn", "variant": "tuned", "permutation": "perm1", "steps": steps, "changes": {}}
+    settings = {
+        "2 threads, OpenMP spinning (OMP_WAIT_POLICY=ACTIVE)": {"OMP_WAIT_POLICY": "ACTIVE"},
+        "2 threads, OMP_WAIT_POLICY=PASSIVE (the trainer's)": {"OMP_WAIT_POLICY": "PASSIVE"},
+        "1 thread (--torch-threads 1)": {"OMP_WAIT_POLICY": "PASSIVE", "BENCH_TORCH_THREADS": "1"},
+    }
+    rows = {}
+    for loaded in (False, True):
+        load = busy_process() if loaded else None
+        try:
+            for name, env in settings.items():
+                key = f"dqn perm1, {'one core busy' if loaded else 'quiet'}: {name}"
+                rows[key] = run_one(spec, env)
+                print(f"{key}: {rows[key]:.1f} env steps/s", flush=True)
+        finally:
+            if load is not None:
+                load.kill()
+    return rows
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--steps-ppo", type=int, default=16384)
-    p.add_argument("--steps-offpolicy", type=int, default=3000)
     p.add_argument("--algorithms", default="ppo,dqn,ddpg")
-    p.add_argument("--no-tune", action="store_true", help="leave glibc malloc at its defaults")
+    p.add_argument("--permutations", default="perm1,perm2,perm6")
+    p.add_argument("--variants", default="paper,tuned")
+    p.add_argument("--scale", type=float, default=1.0, help="multiply the timed steps per measurement")
+    p.add_argument("--contention-only", action="store_true")
+    p.add_argument("--no-contention", action="store_true")
+    p.add_argument("--one", help=argparse.SUPPRESS)
     args = p.parse_args()
-    tuned = False if args.no_tune else tune_malloc()
-    torch.set_num_threads(2)
-    results = {}
-    for algorithm in args.algorithms.split(","):
-        steps = args.steps_ppo if algorithm == "ppo" else args.steps_offpolicy
-        results[algorithm] = round(measure(algorithm, steps), 1)
-        print(f"{algorithm}: {results[algorithm]} env-steps/s", flush=True)
-    print(json.dumps({"malloc_tuned": tuned, "env_steps_per_s": results}))
+    if args.one:
+        spec = json.loads(args.one)
+        print(measure(spec["algorithm"], spec["variant"], spec["permutation"], spec["steps"], spec["changes"]))
+        return
+    env = {"OMP_WAIT_POLICY": "PASSIVE"}
+    rows: dict[str, float] = {}
+    if not args.contention_only:
+        for algorithm in args.algorithms.split(","):
+            for variant in args.variants.split(","):
+                options = [({}, "")]
+                if algorithm == "ddpg" and variant == "tuned":
+                    options.append(({"policy": {"share_extractor": True}}, " + share_extractor"))
+                for changes, label in options:
+                    for permutation in args.permutations.split(","):
+                        steps = int(STEPS[algorithm] * args.scale)
+                        spec = dict(algorithm=algorithm, variant=variant, permutation=permutation, steps=steps)
+                        key = f"{algorithm} {variant}{label} {permutation}"
+                        rows[key] = run_one({**spec, "changes": changes}, env)
+                        print(f"{key}: {rows[key]:.1f} env steps/s", flush=True)
+    if not args.no_contention:
+        rows.update(contention(int(STEPS["dqn"] * args.scale)))
+    print(
+        json.dumps({"benchmark": "train", "unit": "env steps/s", "results": {k: round(v, 1) for k, v in rows.items()}})
+    )
 
 
 if __name__ == "__main__":

@@ -6,9 +6,12 @@ from typing import Any, Callable
 
 import gymnasium as gym
 import numpy as np
+import torch as th
+import torch.nn.functional as F
 from stable_baselines3 import DDPG, DQN, PPO
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.noise import OrnsteinUhlenbeckActionNoise
+from stable_baselines3.common.utils import polyak_update
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
 from torch import nn
 
@@ -18,11 +21,79 @@ from .extractor import VoxelExtractor
 
 
 class DDPGTwoRates(DDPG):
-    """DDPG with separate actor and critic learning rates (Table II gives '1e-4 / 2e-5')."""
+    """DDPG with separate actor and critic learning rates (Table II gives '1e-4 / 2e-5').
+
+    With ``policy_kwargs["share_features_extractor"]`` (preset ``[policy] share_extractor = true``) the
+    actor and the critic share one features extractor trained by the critic loss alone, the actor reading
+    its features detached, as in DrQ-v2: each gradient step then runs the extractor once on the batch
+    and once (without gradients) on the next observations, instead of five times with two backward
+    passes. (SB3's own sharing trains the extractor with the actor loss and still runs it five times.)
+    """
 
     def __init__(self, *args, critic_learning_rate: float | None = None, **kwargs):
         self.critic_learning_rate = critic_learning_rate
         super().__init__(*args, **kwargs)
+
+    def _setup_model(self) -> None:
+        super()._setup_model()
+        policy: Any = self.policy
+        if not policy.share_features_extractor:
+            return
+        shared = {id(p) for p in policy.actor.features_extractor.parameters()}
+        make = policy.optimizer_class
+        lr = self.lr_schedule(1)
+        actor_params = [p for p in policy.actor.parameters() if id(p) not in shared]
+        policy.actor.optimizer = make(actor_params, lr=lr, **policy.optimizer_kwargs)
+        policy.critic.optimizer = make(list(policy.critic.parameters()), lr=lr, **policy.optimizer_kwargs)
+        online, target, seen = [], [], set()
+        for net, net_target in ((policy.critic, policy.critic_target), (policy.actor, policy.actor_target)):
+            for p, q in zip(net.parameters(), net_target.parameters()):
+                if id(p) not in seen:
+                    seen.add(id(p))
+                    online.append(p)
+                    target.append(q)
+        self._soft_pairs = (online, target)
+
+    def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+        policy: Any = self.policy
+        if not policy.share_features_extractor:
+            super().train(gradient_steps, batch_size)
+            return
+        policy.set_training_mode(True)
+        self._update_learning_rate([self.actor.optimizer, self.critic.optimizer])
+        actor, critic, actor_target, critic_target = self.actor, self.critic, self.actor_target, self.critic_target
+        actor_losses, critic_losses = [], []
+        for _ in range(gradient_steps):
+            self._n_updates += 1
+            batch = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+            with th.no_grad():
+                next_features = actor_target.extract_features(batch.next_observations, actor_target.features_extractor)
+                noise = batch.actions.clone().data.normal_(0, self.target_policy_noise)
+                noise = noise.clamp(-self.target_noise_clip, self.target_noise_clip)
+                next_actions = (actor_target.mu(next_features) + noise).clamp(-1, 1)
+                next_in = th.cat([next_features, next_actions], dim=1)
+                next_q = th.cat([q(next_in) for q in critic_target.q_networks], dim=1).min(dim=1, keepdim=True)[0]
+                target_q = batch.rewards + (1 - batch.dones) * self.gamma * next_q
+            features = actor.extract_features(batch.observations, actor.features_extractor)
+            current_in = th.cat([features, batch.actions], dim=1)
+            critic_loss = sum(F.mse_loss(q(current_in), target_q) for q in critic.q_networks)
+            assert isinstance(critic_loss, th.Tensor)
+            critic_losses.append(critic_loss.item())
+            critic.optimizer.zero_grad()
+            critic_loss.backward()
+            critic.optimizer.step()
+            if self._n_updates % self.policy_delay == 0:
+                detached = features.detach()
+                actor_loss = -critic.q_networks[0](th.cat([detached, actor.mu(detached)], dim=1)).mean()
+                actor_losses.append(actor_loss.item())
+                actor.optimizer.zero_grad()
+                actor_loss.backward()
+                actor.optimizer.step()
+                polyak_update(*self._soft_pairs, self.tau)
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        if actor_losses:
+            self.logger.record("train/actor_loss", float(np.mean(actor_losses)))
+        self.logger.record("train/critic_loss", float(np.mean(critic_losses)))
 
     def _update_learning_rate(self, optimizers) -> None:
         super()._update_learning_rate(optimizers)
@@ -80,6 +151,8 @@ def policy_kwargs(preset: dict[str, Any]) -> dict[str, Any]:
     }
     if "n_critics" in policy:
         kwargs["n_critics"] = int(policy["n_critics"])
+    if policy.get("share_extractor"):
+        kwargs["share_features_extractor"] = True
     if "weight_decay" in preset["hyperparameters"]:
         kwargs["optimizer_kwargs"] = {"weight_decay": preset["hyperparameters"]["weight_decay"]}
     return kwargs

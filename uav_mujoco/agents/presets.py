@@ -125,6 +125,9 @@ def validate(preset: dict[str, Any]) -> None:
     critics = preset.get("policy", {}).get("n_critics", 1)
     if isinstance(critics, bool) or not isinstance(critics, int) or not 1 <= critics <= 4:
         raise ConfigError(f"policy.n_critics={critics!r} is invalid: must be an integer from 1 to 4")
+    share = preset.get("policy", {}).get("share_extractor", False)
+    if not isinstance(share, bool):
+        raise ConfigError(f"policy.share_extractor={share!r} is invalid: must be true or false")
     for key, value in preset["hyperparameters"].items():
         if isinstance(value, bool) or not isinstance(value, (int, float)) or value != value:
             raise ConfigError(f"hyperparameters.{key}={value!r} is invalid: must be a number")
