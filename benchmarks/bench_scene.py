@@ -3,7 +3,8 @@
     python benchmarks/bench_scene.py [--repeats 30]
 
 Each figure is the median over fresh seeds; 'compile only' times spec.compile() of an already built
-spec, the reference MuJoCo cost inside a build.
+spec, the reference MuJoCo cost inside a build. "into a reused model" builds the same scenes into one
+compiled model re-posed per layout (``scene_reuse.ReusedModel``), as the env does at every reset.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from common import median_ms, report
 
 from uav_mujoco.scene import build_scene
 from uav_mujoco.scene_config import SceneConfig
+from uav_mujoco.scene_reuse import ReusedModel
 
 
 def main() -> None:
@@ -28,6 +30,10 @@ def main() -> None:
         seeds = itertools.count()
         rows[f"build {kind}, {movers} movers"] = median_ms(
             lambda: build_scene(config, np.random.default_rng(next(seeds))), args.repeats
+        )
+        reuse = ReusedModel(config)
+        rows[f"build {kind}, {movers} movers, into a reused model"] = median_ms(
+            lambda: build_scene(config, np.random.default_rng(next(seeds)), reuse=reuse), 10 * args.repeats
         )
     scene = build_scene(SceneConfig(kind="complex", n_movers=10), np.random.default_rng(0))
     rows["compile only, complex"] = median_ms(scene.spec.compile, args.repeats)

@@ -26,7 +26,7 @@ import sys
 import time
 
 STEPS = {"ppo": 4096, "dqn": 1500, "ddpg": 800}
-"""Timed env steps per measurement (after the warm-up)."""
+"""Timed env steps per measurement (after the warm-up); PPO's are rounded to at least two whole rollouts."""
 
 
 def measure(algorithm: str, variant: str, permutation: str, steps: int, changes: dict) -> float:
@@ -42,8 +42,9 @@ def measure(algorithm: str, variant: str, permutation: str, steps: int, changes:
     venv = make_vec_env(permutation, preset, seed=0)
     model = build_model(preset, venv, seed=0)
     hyper = preset["hyperparameters"]
-    if algorithm == "ppo":
+    if algorithm == "ppo":  # whole rollouts, so that the timed part holds its updates
         warmup = hyper["n_steps"] * preset["n_envs"]
+        steps = warmup * max(2, round(steps / warmup))
     else:
         warmup = hyper.get("learning_starts", 1000) + 200
     model.learn(total_timesteps=warmup)
@@ -54,10 +55,12 @@ def measure(algorithm: str, variant: str, permutation: str, steps: int, changes:
     return rate
 
 
-def run_one(spec: dict, env: dict | None = None) -> float:
+def run_one(spec: dict, env: dict | None = None) -> float:  # env values None are removed
     """``measure`` in a fresh process (OpenMP reads its settings at start-up)."""
     command = [sys.executable, __file__, "--one", json.dumps(spec)]
-    out = subprocess.run(command, env={**os.environ, **(env or {})}, capture_output=True, text=True, check=True)
+    merged = {**os.environ, **(env or {})}
+    merged = {k: v for k, v in merged.items() if v is not None}  # None: unset it
+    out = subprocess.run(command, env=merged, capture_output=True, text=True, check=True)
     return float(out.stdout.strip().splitlines()[-1])
 
 
@@ -65,13 +68,17 @@ def busy_process() -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-c", "while True: pass"])
 
 
-def contention(steps: int) -> dict[str, float]:
+def contention(steps: int, only: str | None = None) -> dict[str, float]:
     spec = {"algorithm": "dqn", "variant": "tuned", "permutation": "perm1", "steps": steps, "changes": {}}
-    settings = {
+    settings: dict[str, dict] = {
         "2 threads, OpenMP spinning (OMP_WAIT_POLICY=ACTIVE)": {"OMP_WAIT_POLICY": "ACTIVE"},
-        "2 threads, OMP_WAIT_POLICY=PASSIVE (the trainer's)": {"OMP_WAIT_POLICY": "PASSIVE"},
+        "2 threads, OpenMP's default wait": {"OMP_WAIT_POLICY": None, "GOMP_SPINCOUNT": None},
+        "2 threads, GOMP_SPINCOUNT=20000": {"OMP_WAIT_POLICY": None, "GOMP_SPINCOUNT": "20000"},
+        "2 threads, OMP_WAIT_POLICY=PASSIVE": {"OMP_WAIT_POLICY": "PASSIVE"},
         "1 thread (--torch-threads 1)": {"OMP_WAIT_POLICY": "PASSIVE", "BENCH_TORCH_THREADS": "1"},
     }
+    if only:
+        settings = {k: v for k, v in settings.items() if any(part in k for part in only.split(","))}
     rows = {}
     for loaded in (False, True):
         load = busy_process() if loaded else None
@@ -94,6 +101,7 @@ def main() -> None:
     p.add_argument("--scale", type=float, default=1.0, help="multiply the timed steps per measurement")
     p.add_argument("--contention-only", action="store_true")
     p.add_argument("--no-contention", action="store_true")
+    p.add_argument("--settings", help="contention: comma list of substrings selecting the settings to run")
     p.add_argument("--one", help=argparse.SUPPRESS)
     args = p.parse_args()
     if args.one:
@@ -116,7 +124,7 @@ def main() -> None:
                         rows[key] = run_one({**spec, "changes": changes}, env)
                         print(f"{key}: {rows[key]:.1f} env steps/s", flush=True)
     if not args.no_contention:
-        rows.update(contention(int(STEPS["dqn"] * args.scale)))
+        rows.update(contention(int(STEPS["dqn"] * args.scale), args.settings))
     print(
         json.dumps({"benchmark": "train", "unit": "env steps/s", "results": {k: round(v, 1) for k, v in rows.items()}})
     )

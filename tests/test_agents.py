@@ -237,6 +237,8 @@ def test_resume_after_kill_does_not_redo_finished_stages(tmp_path):
         (["--steps-per-stage", "0"], "steps_per_stage=0 is invalid"),
         (["--start-stage", "9"], "start_stage=9 is invalid: must be in 1..6"),
         (["--advance-threshold", "1.5"], "advance_threshold=1.5 is invalid"),
+        (["--torch-threads", "0"], "--torch-threads=0 is invalid: must be 'auto' or an integer >= 1"),
+        (["--torch-threads", "two"], "--torch-threads=two is invalid: must be 'auto' or an integer >= 1"),
     ],
 )
 def test_cli_errors_name_the_valid_values(argv, message, capsys):
@@ -359,3 +361,27 @@ def test_ddpg_shared_extractor_is_trained_by_the_critic_alone(tmp_path):
     assert len(in_group(loaded.critic.optimizer)) == len(in_group(policy.critic.optimizer))
     loaded.learn(total_timesteps=60, reset_num_timesteps=False)
     venv.close()
+
+
+def test_thread_governor_drops_to_one_thread_under_load_and_comes_back():
+    from uav_mujoco.agents.threads import ThreadGovernor
+
+    now, load, cpu, applied = [0.0], [0.1], [0.0], []
+    governor = ThreadGovernor(
+        2, interval=30, clock=lambda: now[0], load=lambda: load[0], cpu=lambda: cpu[0], apply=applied.append
+    )
+    assert governor.threads == 2 and applied == [2]
+
+    def after(seconds, load_average, own_share):
+        now[0] += seconds
+        cpu[0] += own_share * seconds
+        load[0] = load_average
+        return governor.poll()
+
+    assert after(10, 3.0, 1.0) is None  # not yet time to look
+    assert after(25, 2.1, 1.9) is None  # the load is this process's own two threads
+    assert after(30, 2.9, 1.9) == 1 and applied[-1] == 1  # another process keeps a core busy
+    assert after(30, 1.5, 1.0) is None  # others 0.5: inside the hysteresis gap, stays at 1
+    assert after(30, 1.1, 1.0) == 2 and governor.others == pytest.approx(0.1)
+    busy_start = ThreadGovernor(2, clock=lambda: 0.0, load=lambda: 1.2, cpu=lambda: 0.0, apply=applied.append)
+    assert busy_start.threads == 1

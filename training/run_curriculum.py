@@ -23,6 +23,7 @@ import tomllib
 from pathlib import Path
 
 from uav_mujoco.agents.allocator import tune_malloc
+from uav_mujoco.agents.threads import parse_threads
 
 # The embedded default (the main job): PPO, DQN and DDPG each through permutations 1 and 2, up to 12k steps a
 # stage (a stage ends early at 0.9 evaluation success), with the tuned presets (the --preset default) and
@@ -100,9 +101,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--no-video", action="store_true")
     p.add_argument(
         "--torch-threads",
-        type=int,
-        default=None,
-        help="torch CPU threads (default: 2, or the cores if fewer); 1 when another job is busy",
+        default="auto",
+        help="torch CPU threads: a count, or 'auto' (default): 2 (the cores if fewer), 1 while other processes "
+        "keep a core busy, re-checked every 30 s (uav_mujoco/agents/threads.py)",
     )
     return p
 
@@ -259,14 +260,21 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     p = parser()
     args = p.parse_args(argv if argv else DEFAULT_ARGS)  # before the heavy imports: --help stays fast
-    if args.torch_threads is not None and args.torch_threads < 1:
-        p.error(f"--torch-threads={args.torch_threads} is invalid: must be >= 1")
+    try:
+        threads = parse_threads(args.torch_threads)
+    except ValueError as error:
+        p.error(str(error))
     tune_malloc()
-    # OpenMP threads that spin while waiting made one update 20x slower next to any other busy process
-    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     import torch
 
-    torch.set_num_threads(args.torch_threads or min(2, os.cpu_count() or 1))
+    from uav_mujoco.agents import threads as torch_threads
+
+    if threads is None:  # a team of 2 threads waits on a preempted one next to any busy process: 1 then
+        governor = torch_threads.ThreadGovernor(min(2, os.cpu_count() or 1))
+        torch_threads.install(governor)
+        print(f"torch threads: auto, {governor.threads} (other processes' load {governor.others:.2f})", flush=True)
+    else:
+        torch.set_num_threads(threads)
     from uav_mujoco.agents.curriculum import run_curriculum
     from uav_mujoco.agents.run_state import RunFolderError
 

@@ -29,6 +29,7 @@ from stable_baselines3.common.vec_env import VecNormalize
 from ..atomic import write_bytes_atomic
 from ..env_config import PERMUTATIONS
 from ..errors import ConfigError
+from . import threads
 from .evaluation import EVAL_SEED_BASE, evaluate, model_policy
 from .factory import ALGORITHM_CLASSES, build_model, freeze_extractor, make_vec_env, preset_env
 from .loading import save_model, vecnormalize_path
@@ -130,6 +131,9 @@ class StageCallback(BaseCallback):
     def _on_step(self) -> bool:
         progress = self.runner.progress
         self.runner.reporter.advance(self.model.num_timesteps - self.stage_start)
+        changed = threads.poll()
+        if changed is not None:
+            self.runner.reporter.line(f"torch threads: {changed} (other processes' load changed)")
         if self.model.num_timesteps - self.stage_start < progress.state.next_eval:
             return True
         row = self.runner.evaluate(self.model, self.training_env, self.stage, self.permutation, self.stage_start)

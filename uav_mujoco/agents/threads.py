@@ -1,0 +1,109 @@
+"""Torch's CPU thread count, chosen from the load that other processes put on the machine.
+
+Measured here (``python benchmarks/bench_train.py --contention-only``, DQN tuned, permutation 1, env
+steps/s), two threads win on a quiet machine and one thread wins as soon as another process keeps a
+core busy — whatever OpenMP's wait policy, since a team of two threads then waits at every barrier for
+whichever thread the scheduler preempted:
+
+| torch threads, OpenMP wait | quiet | one core busy |
+| --- | --- | --- |
+| 2, default wait | 235 | 62 |
+| 2, ``OMP_WAIT_POLICY=ACTIVE`` | 194 | 49 |
+| 2, ``OMP_WAIT_POLICY=PASSIVE`` | 119 | 115 |
+| 1 | 165 | 127 |
+
+So ``--torch-threads auto`` (the trainer's default) starts with the cores' count (at most 2) unless
+others already load the machine, and ``poll()``, called from the training loop, re-checks every
+``interval`` seconds: the 1-minute load average minus this process's own CPU use over the last
+interval is the others' load; at or above ``busy`` it drops to one thread, at or below ``free`` it
+goes back up (the gap keeps it from flapping).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from typing import Callable
+
+
+def _own_cpu_seconds() -> float:
+    times = os.times()
+    return times.user + times.system
+
+
+class ThreadGovernor:
+    """Sets torch's intra-op threads to ``max_threads`` or 1 from the others' load (see the module doc)."""
+
+    def __init__(
+        self,
+        max_threads: int,
+        interval: float = 30.0,
+        busy: float = 0.6,
+        free: float = 0.3,
+        clock: Callable[[], float] = time.monotonic,
+        load: Callable[[], float] = lambda: os.getloadavg()[0],
+        cpu: Callable[[], float] = _own_cpu_seconds,
+        apply: Callable[[int], None] | None = None,
+    ):
+        self.max_threads = max(1, int(max_threads))
+        self.interval, self.busy, self.free = interval, busy, free
+        self._clock, self._load, self._cpu = clock, load, cpu
+        self._apply = apply or _set_torch_threads
+        self._wall, self._cpu_seconds = clock(), cpu()
+        self.others = float(load())
+        """The others' load at the last check."""
+        self.threads = 1 if self.others >= busy else self.max_threads
+        self._apply(self.threads)
+
+    def poll(self) -> int | None:
+        """Re-check once ``interval`` seconds have passed; returns the new thread count when it changed."""
+        now = self._clock()
+        if now - self._wall < self.interval:
+            return None
+        cpu = self._cpu()
+        own = (cpu - self._cpu_seconds) / max(now - self._wall, 1e-9)
+        self._wall, self._cpu_seconds = now, cpu
+        self.others = max(0.0, float(self._load()) - own)
+        wanted = self.threads
+        if self.others >= self.busy:
+            wanted = 1
+        elif self.others <= self.free:
+            wanted = self.max_threads
+        if wanted == self.threads:
+            return None
+        self.threads = wanted
+        self._apply(wanted)
+        return wanted
+
+
+def _set_torch_threads(n: int) -> None:
+    import torch
+
+    torch.set_num_threads(n)
+
+
+_GOVERNOR: ThreadGovernor | None = None
+
+
+def install(governor: ThreadGovernor | None) -> None:
+    """Make ``governor`` the one ``poll()`` consults (None: fixed threads, nothing to poll)."""
+    global _GOVERNOR
+    _GOVERNOR = governor
+
+
+def poll() -> int | None:
+    """``ThreadGovernor.poll`` of the installed governor (a no-op without one); cheap between checks."""
+    return _GOVERNOR.poll() if _GOVERNOR is not None else None
+
+
+def parse_threads(value: str) -> int | None:
+    """``--torch-threads`` value: 'auto' (None) or a count >= 1; ValueError names what is allowed."""
+    if value == "auto":
+        return None
+    try:
+        n = int(value)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise ValueError(f"--torch-threads={value} is invalid: must be 'auto' or an integer >= 1")
+    return n
