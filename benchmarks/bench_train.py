@@ -6,14 +6,15 @@
 
 Each figure is the steady rate: a warm-up ``learn()`` (a first PPO rollout and update, the off-policy
 ``learning_starts`` random steps and a first batch of updates) runs untimed, then a further ``learn()``
-of the same model is timed. Every measurement runs in a fresh process with ``OMP_WAIT_POLICY=PASSIVE``
-and torch at 2 threads (what ``training/run_curriculum.py`` sets), the glibc malloc tuning of
-``uav_mujoco.agents.allocator`` on. DDPG's tuned preset is measured as committed and with
-``policy.share_extractor = true`` (one extractor trained by the critic, ``DDPGTwoRates``).
+of the same model is timed. Every measurement runs in a fresh process with torch at 2 threads and
+OpenMP's default wait policy (what ``training/run_curriculum.py --torch-threads auto`` uses on a quiet
+machine), the glibc malloc tuning of ``uav_mujoco.agents.allocator`` on. DDPG's tuned preset is
+measured as committed and with ``policy.share_extractor = true`` (one extractor trained by the critic,
+``DDPGTwoRates``).
 
-The contention part times DQN (tuned, permutation 1) while another process keeps one core busy, with
-torch at 2 threads and OpenMP's default (spinning) wait policy, at 2 threads with the passive policy
-(the trainer's choice), and at 1 thread; and the same three without the busy process.
+The contention part times DQN (tuned, permutation 1) with and without another process keeping one core
+busy, at 2 threads under several OpenMP wait settings and at 1 thread: what ``--torch-threads auto``
+chooses between (``uav_mujoco/agents/threads.py``).
 """
 
 from __future__ import annotations
@@ -108,7 +109,7 @@ def main() -> None:
         spec = json.loads(args.one)
         print(measure(spec["algorithm"], spec["variant"], spec["permutation"], spec["steps"], spec["changes"]))
         return
-    env = {"OMP_WAIT_POLICY": "PASSIVE"}
+    env: dict = {"OMP_WAIT_POLICY": None, "GOMP_SPINCOUNT": None}
     rows: dict[str, float] = {}
     if not args.contention_only:
         for algorithm in args.algorithms.split(","):

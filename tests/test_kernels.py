@@ -15,7 +15,8 @@ from uav_mujoco.layout import generate_layout
 from uav_mujoco.movers import MoverSet
 from uav_mujoco.occupancy import rasterise, sphere_voxels, voxelise
 from uav_mujoco.planning import GridPlanner, largest_component
-from uav_mujoco.scene import _grow_box, _plan_movers, _summed_volume, build_scene
+from uav_mujoco.regions import summed_volume
+from uav_mujoco.scene import _grow_box, _plan_movers, build_scene
 from uav_mujoco.scene_config import SceneConfig
 from uav_mujoco.spawn import sample_episode
 
@@ -48,7 +49,7 @@ def test_largest_region_equals_the_reference(rng):
 def test_mover_boxes_and_plans_equal_the_reference(rng):
     for trial in range(60):
         free = rng.random(GRID.shape) < (0.93 if trial % 2 else 0.6)
-        table, cells = _summed_volume(free), np.argwhere(free)
+        table, cells = summed_volume(free), np.argwhere(free)
         seed = int(rng.integers(2**31))
         a, b = np.random.default_rng(seed), np.random.default_rng(seed)
         box_a = _grow_box(table, cells[0], a)

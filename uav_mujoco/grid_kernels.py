@@ -14,6 +14,8 @@ import math
 import numba
 import numpy as np
 
+from .regions import box_is_free
+
 _SQ2, _SQ3 = math.sqrt(2.0), math.sqrt(3.0)
 
 
@@ -142,21 +144,7 @@ def largest_region(free) -> np.ndarray:
     return out.reshape(free.shape)
 
 
-@numba.njit(cache=True)
-def _box_is_free(table, lo, hi) -> bool:
-    a, b, c = lo[0], lo[1], lo[2]
-    d, e, f = hi[0] + 1, hi[1] + 1, hi[2] + 1
-    total = (
-        table[d, e, f]
-        - table[a, e, f]
-        - table[d, b, f]
-        - table[d, e, c]
-        + table[a, b, f]
-        + table[a, e, c]
-        + table[d, b, c]
-        - table[a, b, c]
-    )
-    return total == (d - a) * (e - b) * (f - c)
+_box_is_free = numba.njit(cache=True)(box_is_free)
 
 
 @numba.njit(cache=True)
@@ -313,6 +301,17 @@ def first_fit(lo, hi, placed_lo, placed_hi, area_lo, area_hi, gap) -> int:
 
 
 @numba.njit(cache=True)
+def _line_offset(a, lines, corner, centre, step, voxel) -> float:
+    """Offset from a sphere's centre of sample line ``a`` along one side of a voxel: the lattice lines
+    first, then the centre's own line when it falls on the voxel; nan when there is no such line."""
+    if a <= lines:
+        return (corner + a * step) - centre
+    if centre >= corner and centre <= corner + voxel:
+        return 0.0
+    return np.nan
+
+
+@numba.njit(cache=True)
 def sphere_layer(layer, centres, radius, origin, voxel, lines, first) -> None:
     """Mark in ``layer`` (a window whose first voxel is lattice index ``first``) the voxels of equal spheres
     by ``occupancy.sphere_voxels``'s line rule and operations (the 3x3x3 block around each centre)."""
@@ -331,18 +330,12 @@ def sphere_layer(layer, centres, radius, origin, voxel, lines, first) -> None:
                     x0, y0 = origin[0] + i * voxel, origin[1] + j * voxel
                     hit = False
                     for a in range(lines + 2):
-                        if a <= lines:
-                            dx = (x0 + a * step) - cx
-                        elif cx >= x0 and cx <= x0 + voxel:
-                            dx = 0.0
-                        else:
+                        dx = _line_offset(a, lines, x0, cx, step, voxel)
+                        if np.isnan(dx):
                             continue
                         for b in range(lines + 2):
-                            if b <= lines:
-                                dy = (y0 + b * step) - cy
-                            elif cy >= y0 and cy <= y0 + voxel:
-                                dy = 0.0
-                            else:
+                            dy = _line_offset(b, lines, y0, cy, step, voxel)
+                            if np.isnan(dy):
                                 continue
                             r2 = radius * radius - (dx * dx + dy * dy)
                             if r2 <= 0:

@@ -21,6 +21,7 @@ from .layout import Primitive, generate_layout
 from .movers import MoverPlan, MoverSet
 from .occupancy import collision_geoms, rasterise
 from .planning import largest_component
+from .regions import box_is_free, summed_volume
 from .scene_config import SceneConfig
 from .uav_body import UAV_BODY, UAV_COLLISION, add_mover, add_uav, configure_physics
 
@@ -135,7 +136,7 @@ def build_scene(config: SceneConfig, rng: np.random.Generator, reuse: ReusedMode
             f"counts or sizes of SceneConfig(kind={config.kind!r})"
         )
     free_cells = np.argwhere(region)
-    table = _summed_volume(region)
+    table = summed_volume(region)
     plans = _plan_movers(config, grid, table, free_cells, rng)
     movers = MoverSet(plans, seed=int(rng.integers(2**31)))
     model.body_pos[handles["mover_bodies"]] = np.array([plan.start for plan in plans], dtype=float).reshape(-1, 3)
@@ -320,28 +321,6 @@ def _plan_mover(
     return MoverPlan(motion, tuple(lo.tolist()), tuple(hi.tolist()), speed, tuple(start.tolist()))
 
 
-def _summed_volume(region: np.ndarray) -> np.ndarray:
-    """Zero-padded 3D prefix sums: the free-voxel count of any box in eight lookups."""
-    table = np.zeros(tuple(n + 1 for n in region.shape), dtype=np.int64)
-    table[1:, 1:, 1:] = region.cumsum(0).cumsum(1).cumsum(2)
-    return table
-
-
-def _box_is_free(table: np.ndarray, lo, hi) -> bool:
-    (a, b, c), (d, e, f) = lo, (hi[0] + 1, hi[1] + 1, hi[2] + 1)
-    total = (
-        table[d, e, f]
-        - table[a, e, f]
-        - table[d, b, f]
-        - table[d, e, c]
-        + table[a, b, f]
-        + table[a, e, c]
-        + table[d, b, c]
-        - table[a, b, c]
-    )
-    return total == (d - a) * (e - b) * (f - c)
-
-
 def _grow_box(table: np.ndarray, seed, rng: np.random.Generator, max_cells=_MAX_CELLS, compiled: bool = True):
     """Grow an all-free box of voxels from ``seed``; returns inclusive (lo, hi) indices.
 
@@ -366,6 +345,6 @@ def _grow_box(table: np.ndarray, seed, rng: np.random.Generator, max_cells=_MAX_
                 new_lo[axis] -= 1
             if new_lo[axis] < 0 or new_hi[axis] >= shape[axis]:
                 continue
-            if _box_is_free(table, new_lo, new_hi):
+            if box_is_free(table, new_lo, new_hi):
                 lo, hi, grew = new_lo, new_hi, True
     return np.array(lo), np.array(hi)

@@ -14,9 +14,10 @@ whichever thread the scheduler preempted:
 
 So ``--torch-threads auto`` (the trainer's default) starts with the cores' count (at most 2) unless
 others already load the machine, and ``poll()``, called from the training loop, re-checks every
-``interval`` seconds: the 1-minute load average minus this process's own CPU use over the last
-interval is the others' load; at or above ``busy`` it drops to one thread, at or below ``free`` it
-goes back up (the gap keeps it from flapping).
+``interval`` seconds. The others' load is the machine's busy CPU time (``/proc/stat``) minus this
+process's own (``os.times``) over the same window, in cores; at or above ``busy`` it drops to one
+thread, at or below ``free`` it goes back up (the gap keeps it from flapping). Where ``/proc/stat`` is
+missing, the 1-minute load average minus the process's own use stands in (it lags by about a minute).
 """
 
 from __future__ import annotations
@@ -31,6 +32,18 @@ def _own_cpu_seconds() -> float:
     return times.user + times.system
 
 
+def _machine_busy_seconds() -> float | None:
+    """CPU-seconds all cores have spent busy since boot (``/proc/stat``), or None where unavailable."""
+    try:
+        with open("/proc/stat") as f:
+            fields = [int(v) for v in f.readline().split()[1:]]
+    except (OSError, ValueError):
+        return None
+    idle = fields[3] + (fields[4] if len(fields) > 4 else 0)  # idle + iowait
+    busy = sum(fields[:8]) - idle  # user nice system idle iowait irq softirq steal
+    return busy / os.sysconf("SC_CLK_TCK")
+
+
 class ThreadGovernor:
     """Sets torch's intra-op threads to ``max_threads`` or 1 from the others' load (see the module doc)."""
 
@@ -41,29 +54,43 @@ class ThreadGovernor:
         busy: float = 0.6,
         free: float = 0.3,
         clock: Callable[[], float] = time.monotonic,
+        machine: Callable[[], float | None] = _machine_busy_seconds,
         load: Callable[[], float] = lambda: os.getloadavg()[0],
         cpu: Callable[[], float] = _own_cpu_seconds,
         apply: Callable[[int], None] | None = None,
+        sleep: Callable[[float], None] = time.sleep,
+        startup_window: float = 0.5,
     ):
         self.max_threads = max(1, int(max_threads))
         self.interval, self.busy, self.free = interval, busy, free
-        self._clock, self._load, self._cpu = clock, load, cpu
+        self._clock, self._machine, self._load, self._cpu = clock, machine, load, cpu
         self._apply = apply or _set_torch_threads
-        self._wall, self._cpu_seconds = clock(), cpu()
-        self.others = float(load())
-        """The others' load at the last check."""
+        self._mark()
+        if self._machine_seconds is not None:  # a first look at the others before training starts
+            sleep(startup_window)
+        self.others = self._others()
+        """The others' load (cores) at the last check."""
         self.threads = 1 if self.others >= busy else self.max_threads
         self._apply(self.threads)
 
+    def _mark(self) -> None:
+        self._wall, self._cpu_seconds, self._machine_seconds = self._clock(), self._cpu(), self._machine()
+
+    def _others(self) -> float:
+        """The others' load since the last mark, in cores; marks now."""
+        wall, own, machine = self._wall, self._cpu_seconds, self._machine_seconds
+        self._mark()
+        span = max(self._wall - wall, 1e-9)
+        own_share = (self._cpu_seconds - own) / span
+        if machine is not None and self._machine_seconds is not None:
+            return max(0.0, (self._machine_seconds - machine) / span - own_share)
+        return max(0.0, float(self._load()) - own_share)
+
     def poll(self) -> int | None:
         """Re-check once ``interval`` seconds have passed; returns the new thread count when it changed."""
-        now = self._clock()
-        if now - self._wall < self.interval:
+        if self._clock() - self._wall < self.interval:
             return None
-        cpu = self._cpu()
-        own = (cpu - self._cpu_seconds) / max(now - self._wall, 1e-9)
-        self._wall, self._cpu_seconds = now, cpu
-        self.others = max(0.0, float(self._load()) - own)
+        self.others = self._others()
         wanted = self.threads
         if self.others >= self.busy:
             wanted = 1
