@@ -46,7 +46,7 @@ class MoverSet:
         self.centre = 0.5 * (self.lo + self.hi)
         self.orbit_radius = np.minimum(self.hi[:, 0] - self.lo[:, 0], self.hi[:, 1] - self.lo[:, 1]) / 2.0
         self._initial: tuple | None = None
-        self._rng = np.random.default_rng(seed)
+        self._rng: np.random.Generator  # drawn from ``seed`` by the first reset
         self.reset()
 
     def __len__(self) -> int:

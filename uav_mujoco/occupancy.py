@@ -281,7 +281,7 @@ def rasterise(
     """Boolean occupancy (grid.shape) of the given geoms at their current poses.
 
     Boxes and cylinders go through the compiled kernel ``grid_kernels.raster_primitives`` where numba is
-    installed (the same line rule and operations; ``tests/test_occupancy.py`` compares them), the rest
+    installed (the same line rule and operations; ``tests/test_kernels.py`` compares them), the rest
     through :func:`voxelise`."""
     occupied = np.zeros(grid.shape, dtype=bool)
     ids = np.asarray(geom_ids, dtype=int).reshape(-1)

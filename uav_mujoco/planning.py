@@ -23,7 +23,6 @@ from .compiled import kernels
 
 OFFSETS = np.array([d for d in itertools.product((-1, 0, 1), repeat=3) if d != (0, 0, 0)], dtype=int)
 COSTS = np.sqrt(np.abs(OFFSETS).sum(axis=1))
-_COSTS = COSTS
 _SQ2, _SQ3 = math.sqrt(2.0), math.sqrt(3.0)
 
 
@@ -146,7 +145,7 @@ class GridPlanner:
             return None
         fast = kernels() if self.compiled else None
         if fast is not None:
-            path = fast.astar(self.free, OFFSETS, _COSTS, np.array(start), np.array(goal))
+            path = fast.astar(self.free, OFFSETS, COSTS, np.array(start), np.array(goal))
             return [(int(i), int(j), int(k)) for i, j, k in path.tolist()] if len(path) else None
         s, g = self._flat(start), self._flat(goal)
         ny, nz = self.shape[1], self.shape[2]
@@ -162,7 +161,7 @@ class GridPlanner:
         parent = {s: -1}
         heap = [(h(s), 0.0, s)]
         closed = set()
-        allowed, offsets, costs = self._allowed, self._flat_offsets, _COSTS.tolist()
+        allowed, offsets, costs = self._allowed, self._flat_offsets, COSTS.tolist()
         while heap:
             _, neg_g, cur = heapq.heappop(heap)
             if cur in closed:

@@ -120,8 +120,8 @@ def build_scene(config: SceneConfig, rng: np.random.Generator, reuse: ReusedMode
             mujoco.mj_kinematics(model, data)
             handles = _handles(config, model, layout)
         else:
-            spec, model, data, first = reuse.place(layout, make_spec)
-            if first or reuse.handles is None:
+            spec, model, data = reuse.place(layout, make_spec)
+            if reuse.handles is None:  # derived once, from the model's first compile
                 reuse.handles = _handles(config, model, layout)
             handles = reuse.handles
         static_geoms = handles["static_geoms"]

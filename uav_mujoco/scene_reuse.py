@@ -62,12 +62,12 @@ class ReusedModel:
         self._spec_state: tuple | None = None
         self._tree: tuple = (0, np.zeros((0, 2), dtype=np.int64), np.zeros(0, dtype=np.int64))
 
-    def place(self, layout: list[Primitive], make_spec) -> tuple[mujoco.MjSpec, mujoco.MjModel, mujoco.MjData, bool]:
-        """The model with ``layout``'s obstacles in place, kinematics done: (spec, model, data, first), where
-        ``first`` is True when the model was compiled now. ``make_spec(config, layout)`` builds the spec."""
+    def place(self, layout: list[Primitive], make_spec) -> tuple[mujoco.MjSpec, mujoco.MjModel, mujoco.MjData]:
+        """The model with ``layout``'s obstacles in place, kinematics done: (spec, model, data); the first
+        layout compiles it, with ``make_spec(config, layout)``."""
         names = tuple(p.name for p in layout)
-        first = self.model is None
-        if first:
+        compiled_now = self.model is None
+        if compiled_now:
             self.spec = make_spec(self.config, layout)
             self.model = self.spec.compile()
             self.data = mujoco.MjData(self.model)
@@ -83,11 +83,10 @@ class ReusedModel:
             )
         else:
             self._write(layout)
-            mujoco.mj_kinematics(self.model, self.data)
-            self._refit_tree()
-            return self.spec, self.model, self.data, first
         mujoco.mj_kinematics(self.model, self.data)
-        return self.spec, self.model, self.data, first
+        if not compiled_now:  # a fresh compile built the tree for this layout
+            self._refit_tree()
+        return self.spec, self.model, self.data
 
     def _refit_tree(self) -> None:
         start, child, slot = self._tree

@@ -80,20 +80,21 @@ def sample_episode(
         s, g, path_array = fast.draw_episode(
             cells, centres, starts, goal_ok, rng, distance, tolerance, ATTEMPTS, planner.free, OFFSETS, COSTS
         )
-        if s >= 0:
-            path = [(int(i), int(j), int(k)) for i, j, k in path_array.tolist()]
-            return Episode(centres[s].copy(), centres[g].copy(), path, planner.path_length(path) * grid.voxel)
-    # starts[rng.integers(n)] draws what rng.choice(starts) draws, without its overhead
-    for _ in range(0 if fast is not None else ATTEMPTS):
-        s = int(starts[rng.integers(len(starts))])
-        distance_to = np.linalg.norm(centres - centres[s], axis=1)
-        goals = np.flatnonzero((np.abs(distance_to - distance) <= tolerance) & goal_ok)
-        if not len(goals):
-            continue
-        g = int(goals[rng.integers(len(goals))])
-        found = planner.plan(cells[s], cells[g])
-        if found is None:
-            continue
+        found = [(int(i), int(j), int(k)) for i, j, k in path_array.tolist()] if s >= 0 else None
+    else:
+        found = None
+        for _ in range(ATTEMPTS):
+            # starts[rng.integers(n)] draws what rng.choice(starts) draws, without its overhead
+            s = int(starts[rng.integers(len(starts))])
+            distance_to = np.linalg.norm(centres - centres[s], axis=1)
+            goals = np.flatnonzero((np.abs(distance_to - distance) <= tolerance) & goal_ok)
+            if not len(goals):
+                continue
+            g = int(goals[rng.integers(len(goals))])
+            found = planner.plan(cells[s], cells[g])
+            if found is not None:
+                break
+    if found is not None:
         return Episode(centres[s].copy(), centres[g].copy(), found, planner.path_length(found) * grid.voxel)
     raise LayoutError(
         f"no reachable start/goal pair {distance} +- {tolerance} m apart in {ATTEMPTS} draws: "
