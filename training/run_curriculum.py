@@ -59,7 +59,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--stages",
         default=",".join(n for n in PERMUTATIONS if n.startswith("perm")),
-        help=f"comma list of permutations in order ({', '.join(PERMUTATIONS)})",
+        help=f"comma list of permutations in order ({', '.join(PERMUTATIONS)}); a stage may mix several, "
+        "'perm2+perm6': every episode then draws one of them",
     )
     p.add_argument("--steps-per-stage", type=int, default=100_000)
     p.add_argument(
@@ -69,6 +70,13 @@ def parser() -> argparse.ArgumentParser:
         help="leave a stage once evaluation success reaches this rate (0-1)",
     )
     p.add_argument("--start-stage", type=int, default=1, help="1-based stage to start from, from scratch")
+    p.add_argument(
+        "--init-from",
+        default=None,
+        metavar="MODEL",
+        help="start the first stage from this saved model (a .zip or a policy folder such as "
+        "results/policies/ddpg) instead of new weights, e.g. a rehearsal stage 'perm2+perm3+perm6'",
+    )
     p.add_argument("--freeze-extractor", action="store_true", help="freeze the Conv3d extractor after stage 1")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--n-envs", type=int, default=None, help="parallel envs (default: the preset's)")
@@ -148,6 +156,7 @@ def build_config(args: argparse.Namespace, p: argparse.ArgumentParser):
             eval_episodes=args.eval_episodes,
             presets=presets,
             record_video=not args.no_video,
+            init_from=args.init_from,
         )
     except (ConfigError, tomllib.TOMLDecodeError) as error:
         p.error(str(error))
@@ -161,6 +170,7 @@ FIELD_OF_FLAG = {
     "--steps-per-stage": "steps_per_stage",
     "--advance-threshold": "advance_threshold",
     "--start-stage": "start_stage",
+    "--init-from": "init_from",
     "--freeze-extractor": "freeze_extractor",
     "--seed": "seed",
     "--n-envs": "n_envs",
@@ -277,6 +287,7 @@ def main(argv: list[str] | None = None) -> int:
         torch.set_num_threads(threads)
     from uav_mujoco.agents.curriculum import run_curriculum
     from uav_mujoco.agents.run_state import RunFolderError
+    from uav_mujoco.errors import ConfigError
 
     if args.resume is not None:
         config, run_dir = resume_config(args, argv, p)
@@ -294,7 +305,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"run folder: {run_dir}", flush=True)
     try:
         results = run_curriculum(config, run_dir, command=command, progress_bar=not args.no_progress)
-    except RunFolderError as error:
+    except (RunFolderError, ConfigError) as error:
         p.error(str(error))
     from uav_mujoco.agents.reporting import results_table
 

@@ -11,9 +11,10 @@ import numpy as np
 
 from . import rewards
 from .actions import DISCRETE, WAYPOINT, ActionMode, DiscreteMoves, VelocityCommand, WaypointMoves, action_space
-from .env_config import EnvConfig, permutation_config
+from .env_config import PERMUTATIONS, EnvConfig, permutation_config
 from .errors import ConfigError
 from .gl import fast_render_flags, make_renderer
+from .mixture import MixedPermutationEnv, is_mixture, mixture_parts
 from .planning import GridPlanner
 from .rewards import RewardConfig
 from .scene import KIND_DYNAMIC, Scene, build_scene
@@ -295,6 +296,10 @@ def make_env(permutation: str, preset: str | None = None, **overrides: Any) -> g
     """The one env recipe: a Table III permutation's ``UavNavEnv`` under its ``TimeLimit``.
 
     ``preset`` ('ppo', 'dqn', 'ddpg') sets the algorithm's reward and action mode; ``overrides`` set any
-    EnvConfig field (an explicit ``reward`` or ``action_mode`` wins over the preset)."""
+    EnvConfig field (an explicit ``reward`` or ``action_mode`` wins over the preset). A mixture name,
+    ``perm2+perm6``, gives a ``MixedPermutationEnv`` whose every episode draws one of its permutations."""
+    if is_mixture(permutation):
+        names = mixture_parts(permutation, tuple(PERMUTATIONS))
+        return MixedPermutationEnv([make_env(n, preset, **overrides) for n in names], names)
     env = UavNavEnv(permutation=permutation, preset=preset, **overrides)
     return gym.wrappers.TimeLimit(env, env.config.max_episode_steps)

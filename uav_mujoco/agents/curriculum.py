@@ -29,10 +29,11 @@ from stable_baselines3.common.vec_env import VecNormalize
 from ..atomic import write_bytes_atomic
 from ..env_config import PERMUTATIONS
 from ..errors import ConfigError
+from ..mixture import mixture_parts
 from . import threads
 from .evaluation import EVAL_SEED_BASE, evaluate, model_policy
 from .factory import ALGORITHM_CLASSES, build_model, freeze_extractor, make_vec_env, preset_env
-from .loading import save_model, vecnormalize_path
+from .loading import infer_algorithm, resolve_model_path, save_model, vecnormalize_path
 from .plots import plot_curves, plot_run
 from .presets import ALGORITHMS, load_preset, merge
 from .reporting import Reporter, stage_label, stage_line
@@ -61,6 +62,9 @@ class RunConfig:
     presets: dict[str, dict[str, Any]] = field(default_factory=dict)
     """Resolved preset per algorithm."""
     record_video: bool = True
+    init_from: str | None = None
+    """A saved model (zip or policy folder) whose weights start the first stage instead of new ones: a
+    rehearsal stage (``perm2+perm6``) after a finished curriculum, or a curriculum continued elsewhere."""
 
     def __post_init__(self) -> None:
         if not self.algorithms:
@@ -69,8 +73,7 @@ class RunConfig:
             if a not in ALGORITHMS:
                 raise ConfigError(f"algorithm={a!r} is invalid: must be one of {', '.join(ALGORITHMS)} or 'all'")
         for s in self.stages:
-            if s not in PERMUTATIONS:
-                raise ConfigError(f"stage={s!r} is invalid: must be one of {', '.join(PERMUTATIONS)}")
+            mixture_parts(s, tuple(PERMUTATIONS), field="stage")
         if not self.stages:
             raise ConfigError("stages=() is invalid: give at least one permutation")
         for name in ("steps_per_stage", "eval_freq", "eval_episodes"):
@@ -85,6 +88,25 @@ class RunConfig:
             raise ConfigError(f"vec={self.vec!r} is invalid: must be 'dummy' or 'subproc'")
         if self.n_envs is not None and (not isinstance(self.n_envs, int) or self.n_envs < 1):
             raise ConfigError(f"n_envs={self.n_envs!r} is invalid: must be an integer >= 1")
+
+        if self.init_from is not None:
+            self._check_init_from()
+
+    def _check_init_from(self) -> None:
+        if len(self.algorithms) != 1:
+            raise ConfigError(
+                f"init_from={self.init_from!r} is invalid with algorithms={list(self.algorithms)}: "
+                f"a model starts one algorithm's run; give one algorithm"
+            )
+        try:
+            algorithm = infer_algorithm(resolve_model_path(self.init_from))
+        except ValueError as error:
+            raise ConfigError(f"init_from: {error}") from None
+        if algorithm != self.algorithms[0]:
+            raise ConfigError(
+                f"init_from={self.init_from!r} is a {algorithm} model: it cannot start a "
+                f"{self.algorithms[0]} run (use --algo {algorithm})"
+            )
 
     def preset(self, algorithm: str) -> dict[str, Any]:
         return self.presets.get(algorithm) or load_preset(algorithm)
@@ -217,6 +239,17 @@ class AlgorithmRun:
                 venv.obs_rms = saved.obs_rms
         return model
 
+    def _load_initial(self, venv):
+        """The ``init_from`` model on this run's envs; a model of other spaces is refused, saying why."""
+        path = resolve_model_path(self.config.init_from)
+        try:
+            return self._load(path, venv)
+        except ValueError as error:  # SB3: "Observation spaces do not match" and the like
+            raise ConfigError(
+                f"init_from={self.config.init_from!r} does not fit this run's {self.algorithm} envs ({error}): "
+                f"train with the map_channels and env settings it was trained with (its policy.json)"
+            ) from None
+
     def run(self) -> list[dict]:
         cfg = self.config
         first = cfg.start_stage - 1
@@ -237,6 +270,8 @@ class AlgorithmRun:
         previous = [j for j in state.done if j < k]
         if previous:
             model = self._load(self.stage_dir(max(previous)) / "final_model.zip", venv)
+        elif self.config.init_from is not None:
+            model = self._load_initial(venv)
         else:
             model = build_model(self.preset, venv, self.config.seed)
         # a new stage, or one whose checkpoints are all unreadable (its rows are dropped with them)

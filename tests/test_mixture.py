@@ -1,0 +1,163 @@
+"""Mixture stages (``perm2+perm6``: every episode draws one of the permutations) and runs started from a
+saved model (``--init-from``)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from uav_mujoco.agents.curriculum import RunConfig
+from uav_mujoco.agents.evaluation import evaluate
+from uav_mujoco.agents.factory import ALGORITHM_CLASSES
+from uav_mujoco.baselines import make_baseline
+from uav_mujoco.errors import ConfigError
+from uav_mujoco.mixture import MixedPermutationEnv
+from uav_mujoco.nav_env import make_env
+
+SCRIPT = Path(__file__).resolve().parents[1] / "training" / "run_curriculum.py"
+
+
+def _same_obs(a: dict, b: dict) -> bool:
+    return all(np.array_equal(a[k], b[k]) for k in a)
+
+
+def test_a_seeded_mixture_episode_is_its_permutations_own_episode():
+    mixture = make_env("perm2+perm6", preset="dqn")
+    assert isinstance(mixture, MixedPermutationEnv)
+    drawn = []
+    for seed in range(12):
+        obs, info = mixture.reset(seed=seed)
+        drawn.append(info["permutation"])
+        alone = make_env(info["permutation"], preset="dqn")
+        obs_alone, _ = alone.reset(seed=seed)
+        assert _same_obs(obs, obs_alone)
+        np.testing.assert_array_equal(mixture.unwrapped.episode.start, alone.unwrapped.episode.start)
+        for action in (3, 7, 12, 20):
+            step, step_alone = mixture.step(action), alone.step(action)
+            assert _same_obs(step[0], step_alone[0]) and step[1:4] == step_alone[1:4]
+            assert step[4]["permutation"] == info["permutation"]
+            if step[2] or step[3]:
+                break
+        alone.close()
+    assert set(drawn) == {"perm2", "perm6"}
+    # the time limit is the drawn permutation's own: 100 steps in perm 2, 150 in perm 6
+    limits = {name: env._max_episode_steps for name, env in zip(mixture.names, mixture.envs)}
+    assert limits == {"perm2": 100, "perm6": 150}
+
+
+def test_unseeded_mixture_resets_continue_a_reproducible_stream():
+    def stream(env):
+        env.reset(seed=3)
+        out = []
+        for _ in range(8):
+            obs, info = env.reset()
+            out.append((info["permutation"], obs["goal"].tobytes()))
+        return out
+
+    a, b = make_env("perm1+perm3+perm5", preset="ppo"), make_env("perm1+perm3+perm5", preset="ppo")
+    first = stream(a)
+    assert first == stream(b)
+    assert len({name for name, _ in first}) >= 2
+    assert len({goal for _, goal in first}) == 8  # every episode a new one
+
+
+def test_baselines_fly_a_mixture_with_their_known_results():
+    env = make_env("perm1+perm2", preset="dqn")
+    astar = make_baseline("astar", env)
+    result = evaluate(astar, env, 8, 5_000_000, astar.reset)
+    assert result.success_rate == 1.0 and result.spl == pytest.approx(1.0, abs=0.01)
+    greedy = make_baseline("greedy", env)
+    assert evaluate(greedy, env, 8, 5_000_000).episodes == 8
+
+
+@pytest.mark.parametrize(
+    "stages,message",
+    [
+        (("perm2+perm9",), "stage='perm2+perm9' is invalid: 'perm9' in it must be one of perm1"),
+        (("perm2+",), "stage='perm2+' is invalid"),
+        (("perm7",), "stage='perm7' is invalid: must be one of perm1"),
+    ],
+)
+def test_bad_mixture_names_are_refused_naming_the_part(stages, message):
+    with pytest.raises(ConfigError, match=message.replace("+", r"\+").replace("(", r"\(")):
+        RunConfig(stages=stages)
+
+
+def test_mixture_parts_must_share_their_spaces():
+    with pytest.raises(ConfigError, match="observation or action spaces differ"):
+        MixedPermutationEnv([make_env("perm1", preset="dqn"), make_env("perm2", preset="ddpg")], ("perm1", "perm2"))
+
+
+def _curriculum(tmp_path: Path, name: str, stages: str, *extra: str) -> subprocess.CompletedProcess:
+    cmd = [
+        sys.executable,
+        str(SCRIPT),
+        "--algo",
+        "dqn",
+        "--stages",
+        stages,
+        "--steps-per-stage",
+        "200",
+        "--eval-freq",
+        "100",
+        "--eval-episodes",
+        "3",
+        "--no-progress",
+        "--no-video",
+        "--torch-threads",
+        "1",
+        "--run-dir",
+        str(tmp_path / name),
+        "--set",
+        "dqn.hyperparameters.learning_starts=50",
+        "--set",
+        "dqn.hyperparameters.batch_size=32",
+        "--set",
+        "dqn.hyperparameters.buffer_size=2000",
+        *extra,
+    ]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp_path)
+
+
+def test_a_mixture_stage_started_from_a_saved_model(tmp_path):
+    first = _curriculum(tmp_path, "a", "perm1")
+    assert first.returncode == 0, first.stderr[-3000:]
+    source = tmp_path / "a" / "dqn" / "stage1_perm1" / "final_model.zip"
+    second = _curriculum(tmp_path, "b", "perm1+perm2", "--init-from", str(source))
+    assert second.returncode == 0, second.stderr[-3000:]
+    rows = (tmp_path / "b" / "dqn" / "eval.csv").read_text().splitlines()[1:]
+    # the step count carries on from the source model's 200 steps
+    assert [int(r.split(",")[3]) for r in rows] == [300, 400]
+    assert {r.split(",")[2] for r in rows} == {"perm1+perm2"}
+    levels = json.loads((tmp_path / "b" / "baselines.json").read_text())
+    assert levels["perm1+perm2"]["astar"]["success_rate"] == 1.0
+    # the stage started from the source's weights: its first checkpoint differs from them by training only
+    start = ALGORITHM_CLASSES["dqn"].load(source, device="cpu").policy.state_dict()
+    again = _curriculum(tmp_path, "c", "perm2", "--init-from", str(source), "--steps-per-stage", "20")
+    assert again.returncode == 0, again.stderr[-3000:]
+    # 20 more steps trained the online network (learning_starts=50 < 200); the target network copies it
+    # only every 250 steps, so it still holds the source's weights exactly
+    ended = ALGORITHM_CLASSES["dqn"].load(tmp_path / "c" / "dqn" / "stage1_perm2" / "final_model.zip", device="cpu")
+    target = {k: v for k, v in ended.policy.state_dict().items() if k.startswith("q_net_target")}
+    assert target and all(torch.equal(v, start[k]) for k, v in target.items())
+
+
+def test_init_from_is_checked_where_it_enters(tmp_path):
+    first = _curriculum(tmp_path, "a", "perm1")
+    assert first.returncode == 0, first.stderr[-3000:]
+    source = str(tmp_path / "a" / "dqn" / "stage1_perm1" / "final_model.zip")
+    with pytest.raises(ConfigError, match="is a dqn model: it cannot start a ppo run"):
+        RunConfig(algorithms=("ppo",), init_from=source)
+    with pytest.raises(ConfigError, match="a model starts one algorithm's run"):
+        RunConfig(algorithms=("ppo", "dqn"), init_from=source)
+    with pytest.raises(ConfigError, match="no such file"):
+        RunConfig(algorithms=("dqn",), init_from=str(tmp_path / "missing.zip"))
+    other = _curriculum(tmp_path, "b", "perm2", "--init-from", source, "--set", 'map_channels=["occupancy","visited"]')
+    assert other.returncode == 2
+    assert "does not fit this run's dqn envs (Observation spaces do not match" in other.stderr
