@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from test_agents import TINY  # the small DQN settings every short training test uses
 
 from uav_mujoco.agents.curriculum import RunConfig
 from uav_mujoco.agents.evaluation import evaluate
@@ -114,12 +115,7 @@ def _curriculum(tmp_path: Path, name: str, stages: str, *extra: str) -> subproce
         "1",
         "--run-dir",
         str(tmp_path / name),
-        "--set",
-        "dqn.hyperparameters.learning_starts=50",
-        "--set",
-        "dqn.hyperparameters.batch_size=32",
-        "--set",
-        "dqn.hyperparameters.buffer_size=2000",
+        *TINY["dqn"],
         *extra,
     ]
     return subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp_path)

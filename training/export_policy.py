@@ -18,6 +18,15 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 
+def _source_meta(source: Path) -> dict:
+    """What a policy folder (or a model inside a run folder) records about its own training."""
+    policy = (source if source.is_dir() else source.parent) / "policy.json"
+    if policy.exists():
+        recorded = json.loads(policy.read_text())
+        return {k: recorded[k] for k in ("trained_by", "stages", "timesteps", "init_from") if k in recorded}
+    return {}
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("run", type=Path, help="a run folder of training/run_curriculum.py")
@@ -57,6 +66,8 @@ def main(argv: list[str] | None = None) -> int:
         "timesteps": None,
     }
     meta["timesteps"] = int(load_model(model, args.algo).model.num_timesteps)
+    if config.get("init_from"):  # the run continued a saved model: keep how that one was trained
+        meta["init_from"] = {"path": config["init_from"], **_source_meta(Path(config["init_from"]))}
     print(export_policy(model, args.out, meta))
     return 0
 

@@ -18,6 +18,7 @@ from torch import nn
 from ..nav_env import make_env
 from ..sensor import MapConfig
 from .extractor import VoxelExtractor
+from .presets import preset_reward
 
 
 class DDPGTwoRates(DDPG):
@@ -106,12 +107,12 @@ ALGORITHM_CLASSES: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "dqn": DQN, "dd
 
 
 def preset_env(permutation: str, preset: dict[str, Any]) -> gym.Env:
-    """The env an algorithm preset trains and is evaluated on: its reward, action mode, map channels and
-    ``env`` table (EnvConfig fields)."""
+    """The env an algorithm preset trains and is evaluated on: its reward (with ``reward_scales``), action
+    mode, map channels and ``env`` table (EnvConfig fields)."""
     channels = tuple(preset.get("map_channels", ("occupancy",)))
     return make_env(
         permutation,
-        reward=preset["reward"],
+        reward=preset_reward(preset),
         action_mode=preset["action_mode"],
         map=MapConfig(channels=channels),
         **preset.get("env", {}),

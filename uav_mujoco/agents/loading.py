@@ -78,7 +78,7 @@ def _model_env(permutation: str, algorithm: str, meta: dict):
     return preset_env(permutation, settings)
 
 
-ENV_KEYS = ("reward", "action_mode", "map_channels", "env")
+ENV_KEYS = ("reward", "reward_scales", "action_mode", "map_channels", "env")
 """The preset keys that define an algorithm's env (what ``factory.preset_env`` reads), saved with a model."""
 
 
@@ -90,6 +90,7 @@ def env_meta(preset: dict) -> dict:
         "action_mode": preset["action_mode"],
         "map_channels": list(preset.get("map_channels", ["occupancy"])),
         "env": dict(preset.get("env", {})),
+        "reward_scales": dict(preset.get("reward_scales", {})),
     }
 
 

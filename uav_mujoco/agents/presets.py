@@ -15,6 +15,9 @@ ACTION_MODES = {"ppo": ("discrete", "continuous", "waypoint"), "dqn": ("discrete
 
 ENV_TABLE = "env"
 """Preset table of EnvConfig fields applied to the algorithm's env (training, evaluation, recording)."""
+REWARD_TABLE = "reward_scales"
+"""Preset table of RewardConfig fields (goal, collision, dist, time, step) that replace the named Table I
+reward preset's scales; empty: Table I exactly."""
 ENV_FIXED = ("scene", "map", "reward", "action_mode")
 """EnvConfig fields a preset sets through its own keys (permutation, map_channels, reward, action_mode)."""
 
@@ -50,9 +53,10 @@ def _merge(preset: dict[str, Any], changes: dict[str, Any], where: str) -> dict[
     for key, value in changes.items():
         if key not in out and key != "variant":
             raise ConfigError(f"{where} key {key!r} is invalid: valid keys are {', '.join(sorted(out))}")
-        if key == ENV_TABLE:  # free-form EnvConfig fields, checked by validate()
+        if key in (ENV_TABLE, REWARD_TABLE):  # free-form EnvConfig / RewardConfig fields, checked by validate()
             if not isinstance(value, dict):
-                raise ConfigError(f"{where} key {key!r} must be a table of EnvConfig fields")
+                kind = "EnvConfig" if key == ENV_TABLE else "RewardConfig"
+                raise ConfigError(f"{where} key {key!r} must be a table of {kind} fields")
             out[key] = {**out[key], **value}
         elif isinstance(out[key], dict):
             if not isinstance(value, dict):
@@ -95,6 +99,7 @@ def validate(preset: dict[str, Any]) -> None:
 
     if preset.get("reward") not in REWARD_PRESETS:
         raise ConfigError(f"reward={preset.get('reward')!r} is invalid: must be one of {', '.join(REWARD_PRESETS)}")
+    preset_reward(preset)  # the reward's own checks: known fields, finite scales
     from ..sensor import MAP_CHANNELS, MapConfig
 
     channels = preset.get("map_channels", ["occupancy"])
@@ -131,3 +136,17 @@ def validate(preset: dict[str, Any]) -> None:
     for key, value in preset["hyperparameters"].items():
         if isinstance(value, bool) or not isinstance(value, (int, float)) or value != value:
             raise ConfigError(f"hyperparameters.{key}={value!r} is invalid: must be a number")
+
+
+def preset_reward(preset: dict[str, Any]):
+    """The RewardConfig a preset trains with: its Table I preset ``reward`` with ``reward_scales`` applied."""
+    from dataclasses import fields, replace
+
+    from ..rewards import RewardConfig
+
+    scales = preset.get(REWARD_TABLE, {})
+    valid = [f.name for f in fields(RewardConfig)]
+    unknown = sorted(set(scales) - set(valid))
+    if unknown:
+        raise ConfigError(f"{REWARD_TABLE}.{unknown[0]} is invalid: valid reward scales are {', '.join(valid)}")
+    return replace(RewardConfig.preset(preset["reward"]), **scales)
