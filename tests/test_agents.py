@@ -295,6 +295,25 @@ def test_preset_overrides():
         merge(load_preset("ppo"), {"hyperparameters": {"gamma": "x"}})
 
 
+def test_reward_scales_replace_table_one_scales_in_the_env_and_the_saved_settings():
+    from uav_mujoco.agents.factory import preset_env
+    from uav_mujoco.agents.loading import _model_env, env_meta
+    from uav_mujoco.rewards import REWARD_PRESETS
+
+    preset = merge(load_preset("ddpg", "tuned"), parse_assignment("reward_scales.step=-0.5"))
+    reward = preset_env("perm2", preset).unwrapped.config.reward
+    assert reward.step == -0.5 and reward.dist == REWARD_PRESETS["ddpg"].dist == 4.0
+    assert preset_env("perm2", load_preset("ddpg")).unwrapped.config.reward == REWARD_PRESETS["ddpg"]
+    # a saved model flies the reward it trained with
+    assert _model_env("perm2", "ddpg", env_meta(preset)).unwrapped.config.reward == reward
+    with pytest.raises(ConfigError, match="reward_scales.stpe is invalid: valid reward scales are goal, collision"):
+        merge(load_preset("ddpg"), {"reward_scales": {"stpe": -0.5}})
+    with pytest.raises(ConfigError, match="RewardConfig.step=nan is invalid: must be a finite number"):
+        merge(load_preset("ddpg"), {"reward_scales": {"step": float("nan")}})
+    with pytest.raises(ConfigError, match="key 'reward_scales' must be a table of RewardConfig fields"):
+        merge(load_preset("ddpg"), {"reward_scales": 3})
+
+
 def test_tuned_presets_change_only_what_they_list():
     paper, tuned = load_preset("dqn", "paper"), load_preset("dqn", "tuned")
     assert paper["hyperparameters"]["tau"] == 0.005 and tuned["hyperparameters"]["tau"] == 1.0

@@ -131,6 +131,15 @@ def test_a_mixture_stage_started_from_a_saved_model(tmp_path):
     # the step count carries on from the source model's 200 steps
     assert [int(r.split(",")[3]) for r in rows] == [300, 400]
     assert {r.split(",")[2] for r in rows} == {"perm1+perm2"}
+    export = subprocess.run(
+        [sys.executable, str(SCRIPT.parent / "export_policy.py"), str(tmp_path / "b"), "--algo", "dqn", "--out", "p"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
+    assert export.returncode == 0, export.stderr
+    meta = json.loads((tmp_path / "p" / "policy.json").read_text())
+    assert meta["init_from"]["path"] == str(source) and meta["timesteps"] == 400
     levels = json.loads((tmp_path / "b" / "baselines.json").read_text())
     assert levels["perm1+perm2"]["astar"]["success_rate"] == 1.0
     # the stage started from the source's weights: its first checkpoint differs from them by training only
