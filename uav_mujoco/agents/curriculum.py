@@ -88,18 +88,17 @@ class RunConfig:
             raise ConfigError(f"vec={self.vec!r} is invalid: must be 'dummy' or 'subproc'")
         if self.n_envs is not None and (not isinstance(self.n_envs, int) or self.n_envs < 1):
             raise ConfigError(f"n_envs={self.n_envs!r} is invalid: must be an integer >= 1")
-
         if self.init_from is not None:
-            self._check_init_from()
+            self._check_init_from(self.init_from)
 
-    def _check_init_from(self) -> None:
+    def _check_init_from(self, source: str) -> None:
         if len(self.algorithms) != 1:
             raise ConfigError(
                 f"init_from={self.init_from!r} is invalid with algorithms={list(self.algorithms)}: "
                 f"a model starts one algorithm's run; give one algorithm"
             )
         try:
-            algorithm = infer_algorithm(resolve_model_path(self.init_from))
+            algorithm = infer_algorithm(resolve_model_path(source))
         except ValueError as error:
             raise ConfigError(f"init_from: {error}") from None
         if algorithm != self.algorithms[0]:
@@ -241,7 +240,7 @@ class AlgorithmRun:
 
     def _load_initial(self, venv):
         """The ``init_from`` model on this run's envs; a model of other spaces is refused, saying why."""
-        path = resolve_model_path(self.config.init_from)
+        path = resolve_model_path(str(self.config.init_from))
         try:
             return self._load(path, venv)
         except ValueError as error:  # SB3: "Observation spaces do not match" and the like
