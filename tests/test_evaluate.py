@@ -121,6 +121,12 @@ def test_a_preset_env_table_reaches_training_saving_and_loading(tmp_path):
     folder = export_policy(path, tmp_path / "waypoint", {"algorithm": "ddpg", **other})
     config = load_model(folder).make_env("perm1").unwrapped.config
     assert config.action_mode == "waypoint" and config.reward.time == -0.05 and config.observe_velocity
+    # the bare zip moved away from its settings: a clear error naming the mismatch and the fix
+    alone = tmp_path / "elsewhere" / "m.zip"
+    alone.parent.mkdir()
+    alone.write_bytes(path.read_bytes())
+    with pytest.raises(ValueError, match="expects observations .* keep the model inside its run folder"):
+        load_model(alone, "ddpg").make_env("perm1")
 
 
 @pytest.mark.parametrize(

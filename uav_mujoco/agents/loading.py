@@ -64,8 +64,19 @@ class LoadedModel:
 
     def make_env(self, permutation: str):
         """The env this model flies: its algorithm's reward and action mode, its map channels and the
-        EnvConfig fields of its preset's ``env`` table, as saved with it."""
-        return _model_env(permutation, self.algorithm, self.meta)
+        EnvConfig fields of its preset's ``env`` table, as saved with it. ValueError when that env's
+        observations are not the model's (a zip moved out of its run folder lost its settings)."""
+        env = _model_env(permutation, self.algorithm, self.meta)
+        expected = getattr(self.model, "observation_space", None)
+        if expected is not None and env.observation_space != expected:
+            env.close()
+            raise ValueError(
+                f"model={str(self.path)!r} expects observations {expected}, but its saved settings "
+                f"(map_channels={self.meta.get('map_channels')}, env={self.meta.get('env', {})}) give "
+                f"{env.observation_space}: keep the model inside its run folder (whose config.json holds "
+                f"them) or export it with training/export_policy.py into a policy folder"
+            )
+        return env
 
 
 def _model_env(permutation: str, algorithm: str, meta: dict):
