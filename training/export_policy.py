@@ -24,6 +24,13 @@ def _source_meta(source: Path) -> dict:
     if policy.exists():
         recorded = json.loads(policy.read_text())
         return {k: recorded[k] for k in ("trained_by", "stages", "timesteps", "init_from") if k in recorded}
+    for folder in list(source.parents)[:4]:  # a model inside a run folder: that run's command and stages
+        if (folder / "config.json").exists() and (folder / "command.txt").exists():
+            config = json.loads((folder / "config.json").read_text())
+            found = {"trained_by": (folder / "command.txt").read_text().strip(), "stages": config.get("stages")}
+            if config.get("init_from"):
+                found["init_from"] = {"path": config["init_from"], **_source_meta(Path(config["init_from"]))}
+            return found
     return {}
 
 
