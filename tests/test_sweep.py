@@ -33,6 +33,7 @@ TINY = ROOT / "sweeps" / "tiny.toml"
         ({"seeds": [0, 0]}, "sweep seeds=[0, 0] is invalid: must not repeat"),
         ({"seeds": [-1]}, "sweep seeds=[-1] is invalid: must be a non-empty list of integers >= 0"),
         ({"stages": ["perm9"]}, "'perm9' is not one of perm1"),
+        ({"stages": ["perm1", "perm2+perm9"]}, r"'perm2\+perm9' is not one of perm1, .*, or several joined with '\+'"),
         ({"presets": ["fast"]}, "'fast' is not one of paper, tuned"),
         ({"steps_per_stage": 0}, "sweep steps_per_stage=0 is invalid: must be an integer >= 1"),
         ({"advance_threshold": 1.5}, "sweep advance_threshold=1.5 is invalid"),
@@ -47,6 +48,11 @@ def test_bad_sweep_files_are_refused_with_the_field_named(change, message):
         ConfigError, match=message.replace("[", r"\[").replace("]", r"\]").replace("(", r"\(").replace(")", r"\)")
     ):
         sweep_from_dict(data)
+
+
+def test_a_sweep_may_name_mixture_stages():
+    sweep = sweep_from_dict({"name": "t", "algorithms": ["dqn"], "seeds": [0], "stages": ["perm1", "perm2+perm6"]})
+    assert tuple(sweep.stages) == ("perm1", "perm2+perm6")
 
 
 def test_missing_fields_and_files_are_named(tmp_path):

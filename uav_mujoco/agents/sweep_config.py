@@ -28,6 +28,7 @@ from typing import Any
 
 from ..env_config import PERMUTATIONS
 from ..errors import ConfigError
+from ..mixture import MIXTURE_SEPARATOR
 from .presets import ALGORITHMS, VARIANTS, parse_assignment
 
 NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
@@ -88,7 +89,7 @@ class SweepConfig:
             _fail("name", self.name, "must be letters, digits, '_', '-' or '.'")
         _check_list("algorithms", self.algorithms, ALGORITHMS)
         _check_list("presets", self.presets, VARIANTS)
-        _check_list("stages", self.stages, tuple(PERMUTATIONS))
+        _check_list("stages", self.stages, tuple(PERMUTATIONS), mixtures=True)
         if not self.seeds or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in self.seeds):
             _fail("seeds", list(self.seeds), "must be a non-empty list of integers >= 0")
         if len(set(self.seeds)) != len(self.seeds):
@@ -153,12 +154,15 @@ class SweepConfig:
         }
 
 
-def _check_list(name: str, values: Any, allowed: tuple[str, ...]) -> None:
+def _check_list(name: str, values: Any, allowed: tuple[str, ...], mixtures: bool = False) -> None:
+    """A non-empty list of distinct ``allowed`` names (with ``mixtures``, also names such as 'perm2+perm6')."""
     if not isinstance(values, (list, tuple)) or not values:
         _fail(name, values, f"must be a non-empty list of {', '.join(allowed)}")
-    bad = [v for v in values if v not in allowed]
+    ok = (lambda v: all(p in allowed for p in str(v).split(MIXTURE_SEPARATOR))) if mixtures else allowed.__contains__
+    bad = [v for v in values if not ok(v)]
     if bad:
-        _fail(name, list(values), f"{bad[0]!r} is not one of {', '.join(allowed)}")
+        joined = f", or several joined with '{MIXTURE_SEPARATOR}'" if mixtures else ""
+        _fail(name, list(values), f"{bad[0]!r} is not one of {', '.join(allowed)}{joined}")
     if len(set(values)) != len(values):
         _fail(name, list(values), "must not repeat")
 
