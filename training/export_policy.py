@@ -18,20 +18,24 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 
-def _source_meta(source: Path) -> dict:
-    """What a policy folder (or a model inside a run folder) records about its own training."""
-    policy = (source if source.is_dir() else source.parent) / "policy.json"
+def _init_from_record(source: str) -> dict:
+    """The ``init_from`` entry of a policy.json: the source model's path and how it was trained, from its
+    policy.json or its run folder (command, stages, and its own source, recursively)."""
+    from uav_mujoco.agents.loading import POLICY_FILE, run_folder_of
+
+    path = Path(source)
+    record: dict = {"path": source}
+    policy = (path if path.is_dir() else path.parent) / POLICY_FILE
     if policy.exists():
         recorded = json.loads(policy.read_text())
-        return {k: recorded[k] for k in ("trained_by", "stages", "timesteps", "init_from") if k in recorded}
-    for folder in list(source.parents)[:4]:  # a model inside a run folder: that run's command and stages
-        if (folder / "config.json").exists() and (folder / "command.txt").exists():
-            config = json.loads((folder / "config.json").read_text())
-            found = {"trained_by": (folder / "command.txt").read_text().strip(), "stages": config.get("stages")}
-            if config.get("init_from"):
-                found["init_from"] = {"path": config["init_from"], **_source_meta(Path(config["init_from"]))}
-            return found
-    return {}
+        return record | {k: recorded[k] for k in ("trained_by", "stages", "timesteps", "init_from") if k in recorded}
+    run = run_folder_of(path)
+    if run is not None and (run / "command.txt").exists():
+        config = json.loads((run / "config.json").read_text())
+        record |= {"trained_by": (run / "command.txt").read_text().strip(), "stages": config.get("stages")}
+        if config.get("init_from"):
+            record["init_from"] = _init_from_record(config["init_from"])
+    return record
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -74,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
     }
     meta["timesteps"] = int(load_model(model, args.algo).model.num_timesteps)
     if config.get("init_from"):  # the run continued a saved model: keep how that one was trained
-        meta["init_from"] = {"path": config["init_from"], **_source_meta(Path(config["init_from"]))}
+        meta["init_from"] = _init_from_record(config["init_from"])
     print(export_policy(model, args.out, meta))
     return 0
 

@@ -24,17 +24,26 @@ from .errors import ConfigError
 MIXTURE_SEPARATOR = "+"
 
 
+def split_stage(name: str) -> tuple[str, ...]:
+    """The parts of a stage name: ``perm3`` -> ('perm3',), ``perm2+perm6`` -> ('perm2', 'perm6')."""
+    return tuple(p.strip() for p in str(name).split(MIXTURE_SEPARATOR))
+
+
+def unknown_part(name: str, valid: Sequence[str]) -> str | None:
+    """The first part of a stage name that is not in ``valid``, or None when every part is."""
+    return next((part for part in split_stage(name) if part not in valid), None)
+
+
 def mixture_parts(name: str, valid: Sequence[str], field: str = "permutation") -> tuple[str, ...]:
     """The permutations of a stage name (``perm3`` or ``perm2+perm6``); ConfigError names a bad part."""
-    parts = tuple(p.strip() for p in str(name).split(MIXTURE_SEPARATOR))
-    for part in parts:
-        if part not in valid:
-            where = "" if part == name else f"{part!r} in it "
-            raise ConfigError(
-                f"{field}={name!r} is invalid: {where}must be one of {', '.join(valid)}, or several of them "
-                f"joined with '{MIXTURE_SEPARATOR}' (a mixture, e.g. 'perm2+perm6')"
-            )
-    return parts
+    part = unknown_part(name, valid)
+    if part is not None:
+        where = "" if part == name else f"{part!r} in it "
+        raise ConfigError(
+            f"{field}={name!r} is invalid: {where}must be one of {', '.join(valid)}, or several of them "
+            f"joined with '{MIXTURE_SEPARATOR}' (a mixture, e.g. 'perm2+perm6')"
+        )
+    return split_stage(name)
 
 
 def is_mixture(name: str) -> bool:

@@ -139,17 +139,24 @@ def load_model(path: str | Path, algorithm: str | None = None) -> LoadedModel:
     return LoadedModel(algorithm, model, vec_normalize, path, meta)
 
 
+def run_folder_of(path: str | Path) -> Path | None:
+    """The curriculum run folder (the one holding config.json) a model file lies in, or None."""
+    for folder in list(Path(path).parents)[:4]:
+        if (folder / "config.json").exists():
+            return folder
+    return None
+
+
 def _run_folder_meta(path: Path, algorithm: str) -> dict:
     """The env settings a model inside a curriculum run folder was trained with (from its config.json)."""
-    for folder in list(path.parents)[:4]:
-        config = folder / "config.json"
-        if config.exists():
-            try:
-                preset = json.loads(config.read_text())["presets"][algorithm]
-            except (json.JSONDecodeError, KeyError, TypeError):
-                return {}
-            return env_meta(preset)
-    return {}
+    folder = run_folder_of(path)
+    if folder is None:
+        return {}
+    try:
+        preset = json.loads((folder / "config.json").read_text())["presets"][algorithm]
+    except (json.JSONDecodeError, KeyError, TypeError):
+        return {}
+    return env_meta(preset)
 
 
 def export_policy(model_path: str | Path, folder: str | Path, meta: dict) -> Path:

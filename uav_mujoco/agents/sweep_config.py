@@ -28,7 +28,7 @@ from typing import Any
 
 from ..env_config import PERMUTATIONS
 from ..errors import ConfigError
-from ..mixture import MIXTURE_SEPARATOR
+from ..mixture import MIXTURE_SEPARATOR, unknown_part
 from .presets import ALGORITHMS, VARIANTS, parse_assignment
 
 NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
@@ -158,8 +158,7 @@ def _check_list(name: str, values: Any, allowed: tuple[str, ...], mixtures: bool
     """A non-empty list of distinct ``allowed`` names (with ``mixtures``, also names such as 'perm2+perm6')."""
     if not isinstance(values, (list, tuple)) or not values:
         _fail(name, values, f"must be a non-empty list of {', '.join(allowed)}")
-    ok = (lambda v: all(p in allowed for p in str(v).split(MIXTURE_SEPARATOR))) if mixtures else allowed.__contains__
-    bad = [v for v in values if not ok(v)]
+    bad = [v for v in values if (unknown_part(v, allowed) is not None if mixtures else v not in allowed)]
     if bad:
         joined = f", or several joined with '{MIXTURE_SEPARATOR}'" if mixtures else ""
         _fail(name, list(values), f"{bad[0]!r} is not one of {', '.join(allowed)}{joined}")
