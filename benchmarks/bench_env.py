@@ -13,14 +13,20 @@ episode ends (terminated, or the time limit), for ``--seconds`` per scene.
 
 Peers in the same run, where installed (they are not dependencies; ``pip install --no-deps pyflyt==0.29.0
 pybullet pettingzoo``: PyFlyt pins numpy<2 but runs on numpy 2 here): PyFlyt's QuadX-Waypoints-v4 under
-the same random-action loop.
+the same random-action loop; crazyflow's DroneReachPos-v0 at n = 1 (JAX; installed in a separate
+interpreter, ``python -m venv V && V/bin/pip install crazyflow``, named by ``--crazyflow-python V/bin/python``
+or ``$CRAZYFLOW_PYTHON``), through ``benchmarks/peer_crazyflow.py``, run right after ours.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import statistics
+import subprocess
 import time
+from pathlib import Path
 
 import gymnasium as gym
 import mujoco
@@ -68,10 +74,25 @@ def pyflyt_rate(seconds: float) -> float | None:
         env.close()
 
 
+def crazyflow_rate(python: str | None, seconds: float) -> float | None:
+    if not python:
+        return None
+    script = Path(__file__).with_name("peer_crazyflow.py")
+    out = subprocess.run(
+        [python, str(script), "--seconds", str(seconds)], capture_output=True, text=True, check=True, timeout=600
+    )
+    return float(json.loads(out.stdout.strip().splitlines()[-1])["steps_per_s"])
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--steps", type=int, default=5000)
     p.add_argument("--seconds", type=float, default=5.0, help="per scene, for the rates with resets")
+    p.add_argument(
+        "--crazyflow-python",
+        default=os.environ.get("CRAZYFLOW_PYTHON"),
+        help="an interpreter with crazyflow installed (default: $CRAZYFLOW_PYTHON; none: no crazyflow row)",
+    )
     args = p.parse_args()
     rows = {}
     for name in ("perm1", "perm6", "complex"):
@@ -124,6 +145,14 @@ def main() -> None:
     else:
         rows["PyFlyt QuadX-Waypoints-v4: random steps/s, resets included"] = peer
         rows["perm6 / PyFlyt (random steps/s, resets included)"] = rows["perm6: random steps/s, resets included"] / peer
+    crazyflow = crazyflow_rate(args.crazyflow_python, args.seconds)
+    if crazyflow is None:
+        print("no --crazyflow-python: no crazyflow row in this run")
+    else:
+        rows["crazyflow DroneReachPos-v0 (n = 1): random steps/s, resets included"] = crazyflow
+        rows["perm6 / crazyflow (random steps/s, resets included)"] = (
+            rows["perm6: random steps/s, resets included"] / crazyflow
+        )
     report("env", rows, unit="(ms unless named)")
 
 

@@ -19,6 +19,7 @@ from ..nav_env import make_env
 from ..sensor import MapConfig
 from .extractor import VoxelExtractor
 from .presets import preset_reward
+from .replay import FloatMapReplayBuffer
 
 
 class DDPGTwoRates(DDPG):
@@ -176,6 +177,8 @@ def build_model(
     if algorithm in ("dqn", "ddpg"):
         hyper["buffer_size"] = int(hyper["buffer_size"])
         kwargs["replay_buffer_kwargs"] = {"handle_timeout_termination": True}
+        if isinstance(venv.observation_space, gym.spaces.Dict):
+            kwargs["replay_buffer_class"] = FloatMapReplayBuffer
     for key in (
         "n_steps",
         "batch_size",
