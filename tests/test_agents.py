@@ -15,7 +15,7 @@ pytest.importorskip("stable_baselines3")
 from uav_mujoco import UavNavEnv  # noqa: E402
 from uav_mujoco.agents.extractor import VoxelExtractor  # noqa: E402
 from uav_mujoco.agents.factory import ALGORITHM_CLASSES, extractors  # noqa: E402
-from uav_mujoco.agents.presets import load_preset, merge, parse_assignment  # noqa: E402
+from uav_mujoco.agents.presets import load_preset, merge, parse_assignment, validate  # noqa: E402
 from uav_mujoco.errors import ConfigError  # noqa: E402
 from uav_mujoco.sensor import MapConfig  # noqa: E402
 
@@ -439,3 +439,31 @@ def test_replay_buffer_samples_float_maps_and_training_is_unchanged(algorithm):
     # the conversion is exact: the same seed trains to the same weights with either buffer
     for p, q in zip(fast.policy.parameters(), reference.policy.parameters()):
         assert torch.equal(p, q)
+
+
+def test_ddpg_td3_options_delay_the_actor_and_are_checked():
+    from uav_mujoco.agents.factory import build_model, make_vec_env
+
+    tiny = {"learning_starts": 500, "batch_size": 16, "buffer_size": 500}
+    td3 = {"policy_delay": 2, "target_policy_noise": 0.2, "target_noise_clip": 0.5}
+    preset = merge(load_preset("ddpg", "tuned"), {"hyperparameters": {**tiny, **td3}})
+    venv = make_vec_env("perm1", preset, 0)
+    model = build_model(preset, venv, 0)
+    assert (model.policy_delay, model.target_policy_noise, model.target_noise_clip) == (2, 0.2, 0.5)
+    model.learn(total_timesteps=60)  # fills the buffer; no update before learning_starts
+    actor = {k: v.clone() for k, v in model.actor.state_dict().items()}
+    critic = {k: v.clone() for k, v in model.critic.state_dict().items()}
+    changed = lambda net, before: any(not torch.equal(v, net.state_dict()[k]) for k, v in before.items())  # noqa: E731
+    model.train(gradient_steps=1, batch_size=16)
+    assert changed(model.critic, critic) and not changed(model.actor, actor)
+    model.train(gradient_steps=1, batch_size=16)
+    assert changed(model.actor, actor)
+    venv.close()
+    plain = build_model(load_preset("ddpg", "paper"), make_vec_env("perm1", load_preset("ddpg", "paper"), 0), 0)
+    assert (plain.policy_delay, plain.target_noise_clip) == (1, 0.0)  # DDPG itself
+    for bad, message in (
+        ({"policy_delay": 0}, "policy_delay=0 is invalid: must be an integer >= 1"),
+        ({"target_policy_noise": -0.1}, "target_policy_noise=-0.1 is invalid"),
+    ):
+        with pytest.raises(ConfigError, match=message):
+            validate(merge(load_preset("ddpg", "tuned"), {"hyperparameters": bad}))

@@ -23,7 +23,9 @@ from .replay import FloatMapReplayBuffer
 
 
 class DDPGTwoRates(DDPG):
-    """DDPG with separate actor and critic learning rates (Table II gives '1e-4 / 2e-5').
+    """DDPG with separate actor and critic learning rates (Table II gives '1e-4 / 2e-5'), and optionally
+    TD3's delayed actor updates and target-action smoothing (hyperparameters ``policy_delay``,
+    ``target_policy_noise``, ``target_noise_clip``; with ``policy.n_critics = 2`` that is TD3).
 
     With ``policy_kwargs["share_features_extractor"]`` (preset ``[policy] share_extractor = true``) the
     actor and the critic share one features extractor trained by the critic loss alone, the actor reading
@@ -32,9 +34,22 @@ class DDPGTwoRates(DDPG):
     passes. (SB3's own sharing trains the extractor with the actor loss and still runs it five times.)
     """
 
-    def __init__(self, *args, critic_learning_rate: float | None = None, **kwargs):
+    def __init__(
+        self,
+        *args,
+        critic_learning_rate: float | None = None,
+        policy_delay: int = 1,
+        target_policy_noise: float = 0.0,
+        target_noise_clip: float = 0.0,
+        **kwargs,
+    ):
         self.critic_learning_rate = critic_learning_rate
         super().__init__(*args, **kwargs)
+        # TD3's other two fixes, off by default (DDPG): the actor and the targets updated every
+        # ``policy_delay`` critic steps, and clipped Gaussian noise on the target action
+        self.policy_delay = int(policy_delay)
+        self.target_policy_noise = float(target_policy_noise)
+        self.target_noise_clip = float(target_noise_clip)
 
     def _setup_model(self) -> None:
         super()._setup_model()

@@ -136,6 +136,13 @@ def validate(preset: dict[str, Any]) -> None:
     for key, value in preset["hyperparameters"].items():
         if isinstance(value, bool) or not isinstance(value, (int, float)) or value != value:
             raise ConfigError(f"hyperparameters.{key}={value!r} is invalid: must be a number")
+    hyper = preset["hyperparameters"]  # DDPG's TD3 options (factory.DDPGTwoRates)
+    delay = hyper.get("policy_delay", 1)
+    if delay != int(delay) or delay < 1:
+        raise ConfigError(f"hyperparameters.policy_delay={delay!r} is invalid: must be an integer >= 1")
+    for key in ("target_policy_noise", "target_noise_clip"):
+        if not 0 <= hyper.get(key, 0.0) < float("inf"):
+            raise ConfigError(f"hyperparameters.{key}={hyper[key]!r} is invalid: must be a finite number >= 0")
 
 
 def preset_reward(preset: dict[str, Any]):
