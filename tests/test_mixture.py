@@ -144,13 +144,19 @@ def test_a_mixture_stage_started_from_a_saved_model(tmp_path):
     assert levels["perm1+perm2"]["astar"]["success_rate"] == 1.0
     # the stage started from the source's weights: its first checkpoint differs from them by training only
     start = ALGORITHM_CLASSES["dqn"].load(source, device="cpu").policy.state_dict()
-    again = _curriculum(tmp_path, "c", "perm2", "--init-from", str(source), "--steps-per-stage", "20")
+    changed = ["--set", "dqn.hyperparameters.exploration_final_eps=0.33", "--set", "dqn.hyperparameters.gamma=0.9"]
+    again = _curriculum(tmp_path, "c", "perm2", "--init-from", str(source), "--steps-per-stage", "20", *changed)
     assert again.returncode == 0, again.stderr[-3000:]
     # 20 more steps trained the online network (learning_starts=50 < 200); the target network copies it
     # only every 250 steps, so it still holds the source's weights exactly
     ended = ALGORITHM_CLASSES["dqn"].load(tmp_path / "c" / "dqn" / "stage1_perm2" / "final_model.zip", device="cpu")
     target = {k: v for k, v in ended.policy.state_dict().items() if k.startswith("q_net_target")}
     assert target and all(torch.equal(v, start[k]) for k, v in target.items())
+    # the continued stage trains under its own run's hyperparameters, not the ones stored in the source
+    origin = ALGORITHM_CLASSES["dqn"].load(source, device="cpu")
+    assert (origin.exploration_final_eps, origin.gamma) != (0.33, 0.9)
+    assert (ended.exploration_final_eps, ended.gamma) == (0.33, 0.9)
+    assert ended.exploration_schedule(0.0) == pytest.approx(0.33)
 
 
 def test_init_from_is_checked_where_it_enters(tmp_path):

@@ -32,7 +32,7 @@ from ..errors import ConfigError
 from ..mixture import mixture_parts
 from . import threads
 from .evaluation import EVAL_SEED_BASE, evaluate, model_policy
-from .factory import ALGORITHM_CLASSES, build_model, freeze_extractor, make_vec_env, preset_env
+from .factory import ALGORITHM_CLASSES, build_model, freeze_extractor, load_to_continue, make_vec_env, preset_env
 from .loading import infer_algorithm, resolve_model_path, save_model, vecnormalize_path
 from .plots import plot_curves, plot_run
 from .presets import ALGORITHMS, load_preset, merge
@@ -228,8 +228,13 @@ class AlgorithmRun:
         return t is not None and any(int(r["stage"]) == k + 1 and float(r["success_rate"]) >= t for r in self.rows)
 
     # -- stages --------------------------------------------------------------------------------------
-    def _load(self, path: Path, venv):
-        model = ALGORITHM_CLASSES[self.algorithm].load(path, env=venv, device="cpu")
+    def _load(self, path: Path, venv, rebase: bool = False):
+        """A saved model on ``venv`` with its VecNormalize statistics; ``rebase``: under this run's
+        hyperparameters instead of the ones stored with it (a model from another run)."""
+        if rebase:
+            model = load_to_continue(self.preset, path, venv)
+        else:
+            model = ALGORITHM_CLASSES[self.algorithm].load(path, env=venv, device="cpu")
         stats = vecnormalize_path(path)
         if isinstance(venv, VecNormalize) and stats.exists():
             saved = VecNormalize.load(str(stats), venv.venv)
@@ -242,7 +247,7 @@ class AlgorithmRun:
         """The ``init_from`` model on this run's envs; a model of other spaces is refused, saying why."""
         path = resolve_model_path(str(self.config.init_from))
         try:
-            return self._load(path, venv)
+            return self._load(path, venv, rebase=True)
         except ValueError as error:  # SB3: "Observation spaces do not match" and the like
             raise ConfigError(
                 f"init_from={self.config.init_from!r} does not fit this run's {self.algorithm} envs ({error}): "

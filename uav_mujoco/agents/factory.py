@@ -175,37 +175,54 @@ def policy_kwargs(preset: dict[str, Any]) -> dict[str, Any]:
     return kwargs
 
 
+COUNTS = ("n_steps", "batch_size", "n_epochs", "train_freq", "gradient_steps", "target_update_interval", "learning_starts")
+"""Hyperparameters SB3 takes as integers (a TOML or ``--set`` value may arrive as a float)."""
+
+
+def hyperparameters(preset: dict[str, Any]) -> dict[str, Any]:
+    """The preset's hyperparameters as the algorithm's constructor (or ``load``) takes them; weight decay
+    goes to the optimizer instead (``policy_kwargs``)."""
+    hyper = dict(preset["hyperparameters"])
+    hyper.pop("weight_decay", None)
+    for key in ("buffer_size", *COUNTS):
+        if key in hyper:
+            hyper[key] = int(hyper[key])
+    return hyper
+
+
+def replay_settings(preset: dict[str, Any], venv: VecEnv) -> dict[str, Any]:
+    """Replay-buffer arguments of the off-policy algorithms (none for PPO)."""
+    if preset["algorithm"] not in ("dqn", "ddpg"):
+        return {}
+    settings: dict[str, Any] = {"replay_buffer_kwargs": {"handle_timeout_termination": True}}
+    if isinstance(venv.observation_space, gym.spaces.Dict):
+        settings["replay_buffer_class"] = FloatMapReplayBuffer
+    return settings
+
+
 def build_model(
     preset: dict[str, Any], venv: VecEnv, seed: int, tensorboard_log: str | None = None, device: str = "cpu"
 ) -> BaseAlgorithm:
-    algorithm = preset["algorithm"]
-    hyper = dict(preset["hyperparameters"])
-    hyper.pop("weight_decay", None)
     kwargs: dict[str, Any] = dict(
         policy_kwargs=policy_kwargs(preset), seed=seed, verbose=0, device=device, tensorboard_log=tensorboard_log
     )
-    if algorithm == "ddpg":
+    if preset["algorithm"] == "ddpg":
         n_actions = int(np.prod(venv.action_space.shape or (1,)))
         kwargs["action_noise"] = OrnsteinUhlenbeckActionNoise(
             np.zeros(n_actions), preset.get("ou_sigma", 0.2) * np.ones(n_actions)
         )
-    if algorithm in ("dqn", "ddpg"):
-        hyper["buffer_size"] = int(hyper["buffer_size"])
-        kwargs["replay_buffer_kwargs"] = {"handle_timeout_termination": True}
-        if isinstance(venv.observation_space, gym.spaces.Dict):
-            kwargs["replay_buffer_class"] = FloatMapReplayBuffer
-    for key in (
-        "n_steps",
-        "batch_size",
-        "n_epochs",
-        "train_freq",
-        "gradient_steps",
-        "target_update_interval",
-        "learning_starts",
-    ):
-        if key in hyper:
-            hyper[key] = int(hyper[key])
-    return ALGORITHM_CLASSES[algorithm]("MultiInputPolicy", venv, **hyper, **kwargs)
+    algorithm = ALGORITHM_CLASSES[preset["algorithm"]]
+    return algorithm("MultiInputPolicy", venv, **hyperparameters(preset), **replay_settings(preset, venv), **kwargs)
+
+
+def load_to_continue(preset: dict[str, Any], path, venv: VecEnv) -> BaseAlgorithm:
+    """A saved model's weights (and step count) under ``preset``'s hyperparameters and replay settings.
+
+    SB3's ``load`` restores every hyperparameter stored in the zip, so a run started from another run's
+    model (``RunConfig.init_from``) would otherwise train with the source's learning rate, exploration
+    schedule and update schedule whatever its own preset and ``--set`` say."""
+    algorithm = ALGORITHM_CLASSES[preset["algorithm"]]
+    return algorithm.load(path, env=venv, device="cpu", **hyperparameters(preset), **replay_settings(preset, venv))
 
 
 def extractors(model: BaseAlgorithm) -> dict[str, nn.Module]:
