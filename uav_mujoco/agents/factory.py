@@ -175,7 +175,15 @@ def policy_kwargs(preset: dict[str, Any]) -> dict[str, Any]:
     return kwargs
 
 
-COUNTS = ("n_steps", "batch_size", "n_epochs", "train_freq", "gradient_steps", "target_update_interval", "learning_starts")
+COUNTS = (
+    "n_steps",
+    "batch_size",
+    "n_epochs",
+    "train_freq",
+    "gradient_steps",
+    "target_update_interval",
+    "learning_starts",
+)
 """Hyperparameters SB3 takes as integers (a TOML or ``--set`` value may arrive as a float)."""
 
 
