@@ -9,8 +9,8 @@ Each figure is the steady rate: a warm-up ``learn()`` (a first PPO rollout and u
 of the same model is timed. Every measurement runs in a fresh process with torch at 2 threads and
 OpenMP's default wait policy (what ``training/run_curriculum.py --torch-threads auto`` uses on a quiet
 machine), the glibc malloc tuning of ``uav_mujoco.agents.allocator`` on. DDPG's tuned preset is
-measured as committed and with ``policy.share_extractor = true`` (one extractor trained by the critic,
-``DDPGTwoRates``).
+measured as committed, with ``policy.share_extractor = true`` (one extractor trained by the critic,
+``DDPGTwoRates``) and with TD3's delayed actor (``hyperparameters.policy_delay = 2``, target noise 0.2).
 
 The contention part times DQN (tuned, permutation 1) with and without another process keeping one core
 busy, at 2 threads under several OpenMP wait settings and at 1 thread: what ``--torch-threads auto``
@@ -117,6 +117,8 @@ def main() -> None:
                 options = [({}, "")]
                 if algorithm == "ddpg" and variant == "tuned":
                     options.append(({"policy": {"share_extractor": True}}, " + share_extractor"))
+                    td3 = {"policy_delay": 2, "target_policy_noise": 0.2, "target_noise_clip": 0.5}
+                    options.append(({"hyperparameters": td3}, " + TD3 policy_delay 2"))
                 for changes, label in options:
                     for permutation in args.permutations.split(","):
                         steps = int(STEPS[algorithm] * args.scale)

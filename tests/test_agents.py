@@ -407,40 +407,6 @@ def test_thread_governor_drops_to_one_thread_under_load_and_comes_back():
     assert busy.threads == 1  # without /proc/stat the load average stands in
 
 
-@pytest.mark.parametrize("algorithm", ["dqn", "ddpg"])
-def test_replay_buffer_samples_float_maps_and_training_is_unchanged(algorithm):
-    from stable_baselines3.common.buffers import DictReplayBuffer
-
-    from uav_mujoco.agents.factory import build_model, make_vec_env
-    from uav_mujoco.agents.replay import FloatMapReplayBuffer
-
-    tiny = {"learning_starts": 40, "batch_size": 16, "buffer_size": 500, "train_freq": 10, "gradient_steps": 2}
-    preset = merge(load_preset(algorithm, "tuned"), {"hyperparameters": tiny})
-    models = []
-    for buffer_class in (None, DictReplayBuffer):
-        venv = make_vec_env("perm2", preset, 0)
-        model = build_model(preset, venv, 0)
-        if buffer_class is not None:  # SB3's own buffer, for the reference run
-            model.replay_buffer = buffer_class(
-                500, venv.observation_space, venv.action_space, handle_timeout_termination=True
-            )
-        model.learn(total_timesteps=120)
-        models.append(model)
-        venv.close()
-    fast, reference = models
-    assert type(fast.replay_buffer) is FloatMapReplayBuffer
-    rows = np.arange(20)
-    sample = fast.replay_buffer._get_samples(rows)
-    assert sample.observations["map"].dtype == torch.float32
-    stored = fast.replay_buffer.observations["map"][rows, 0]
-    assert np.array_equal(sample.observations["map"].numpy(), stored.astype(np.float32))
-    assert sample.next_observations["map"].dtype == torch.float32
-    assert sample.observations["goal"].dtype == torch.float32
-    # the conversion is exact: the same seed trains to the same weights with either buffer
-    for p, q in zip(fast.policy.parameters(), reference.policy.parameters()):
-        assert torch.equal(p, q)
-
-
 def test_ddpg_td3_options_delay_the_actor_and_are_checked():
     from uav_mujoco.agents.factory import build_model, make_vec_env
 

@@ -19,7 +19,6 @@ from ..nav_env import make_env
 from ..sensor import MapConfig
 from .extractor import VoxelExtractor
 from .presets import preset_reward
-from .replay import FloatMapReplayBuffer
 
 
 class DDPGTwoRates(DDPG):
@@ -198,14 +197,11 @@ def hyperparameters(preset: dict[str, Any]) -> dict[str, Any]:
     return hyper
 
 
-def replay_settings(preset: dict[str, Any], venv: VecEnv) -> dict[str, Any]:
+def replay_settings(preset: dict[str, Any]) -> dict[str, Any]:
     """Replay-buffer arguments of the off-policy algorithms (none for PPO)."""
     if preset["algorithm"] not in ("dqn", "ddpg"):
         return {}
-    settings: dict[str, Any] = {"replay_buffer_kwargs": {"handle_timeout_termination": True}}
-    if isinstance(venv.observation_space, gym.spaces.Dict):
-        settings["replay_buffer_class"] = FloatMapReplayBuffer
-    return settings
+    return {"replay_buffer_kwargs": {"handle_timeout_termination": True}}
 
 
 def build_model(
@@ -220,7 +216,7 @@ def build_model(
             np.zeros(n_actions), preset.get("ou_sigma", 0.2) * np.ones(n_actions)
         )
     algorithm = ALGORITHM_CLASSES[preset["algorithm"]]
-    return algorithm("MultiInputPolicy", venv, **hyperparameters(preset), **replay_settings(preset, venv), **kwargs)
+    return algorithm("MultiInputPolicy", venv, **hyperparameters(preset), **replay_settings(preset), **kwargs)
 
 
 def load_to_continue(preset: dict[str, Any], path, venv: VecEnv) -> BaseAlgorithm:
@@ -230,7 +226,7 @@ def load_to_continue(preset: dict[str, Any], path, venv: VecEnv) -> BaseAlgorith
     model (``RunConfig.init_from``) would otherwise train with the source's learning rate, exploration
     schedule and update schedule whatever its own preset and ``--set`` say."""
     algorithm = ALGORITHM_CLASSES[preset["algorithm"]]
-    return algorithm.load(path, env=venv, device="cpu", **hyperparameters(preset), **replay_settings(preset, venv))
+    return algorithm.load(path, env=venv, device="cpu", **hyperparameters(preset), **replay_settings(preset))
 
 
 def extractors(model: BaseAlgorithm) -> dict[str, nn.Module]:
