@@ -425,8 +425,11 @@ def test_ddpg_td3_options_delay_the_actor_and_are_checked():
     model.train(gradient_steps=1, batch_size=16)
     assert changed(model.actor, actor)
     venv.close()
-    plain = build_model(load_preset("ddpg", "paper"), make_vec_env("perm1", load_preset("ddpg", "paper"), 0), 0)
+    paper = load_preset("ddpg", "paper")
+    venv = make_vec_env("perm1", paper, 0)
+    plain = build_model(paper, venv, 0)
     assert (plain.policy_delay, plain.target_noise_clip) == (1, 0.0)  # DDPG itself
+    venv.close()
     for bad, message in (
         ({"policy_delay": 0}, "policy_delay=0 is invalid: must be an integer >= 1"),
         ({"target_policy_noise": -0.1}, "target_policy_noise=-0.1 is invalid"),

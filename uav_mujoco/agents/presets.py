@@ -133,10 +133,11 @@ def validate(preset: dict[str, Any]) -> None:
     share = preset.get("policy", {}).get("share_extractor", False)
     if not isinstance(share, bool):
         raise ConfigError(f"policy.share_extractor={share!r} is invalid: must be true or false")
-    for key, value in preset["hyperparameters"].items():
+    hyper = preset["hyperparameters"]
+    for key, value in hyper.items():
         if isinstance(value, bool) or not isinstance(value, (int, float)) or value != value:
             raise ConfigError(f"hyperparameters.{key}={value!r} is invalid: must be a number")
-    hyper = preset["hyperparameters"]  # DDPG's TD3 options (factory.DDPGTwoRates)
+    # DDPG's TD3 options (factory.DDPGTwoRates)
     delay = hyper.get("policy_delay", 1)
     if delay != int(delay) or delay < 1:
         raise ConfigError(f"hyperparameters.policy_delay={delay!r} is invalid: must be an integer >= 1")
