@@ -113,7 +113,30 @@ def test_waypoint_moves_land_at_rest_on_p_plus_u_voxels():
         env.step(np.array([np.nan, 0, 0]))
 
 
-@pytest.mark.parametrize("mode, overrides", [("waypoint", {}), ("continuous", {"command_speed": 2.5})])
+def test_voxel_origin_waypoints_count_from_the_voxel_centre():
+    env = UavNavEnv(permutation="perm1", action_mode="waypoint", waypoint_origin="voxel")
+    env.reset(seed=0)
+    grid, voxel = env.scene.grid, env.config.scene.voxel_size
+    worst_error = 0.0
+    for u in ([0.4, 0.0, 0.0], [0.0, -0.3, 0.2], [0.0, 0.0, 0.0], [1.0, 1.0, 0.0], [-0.45, 0.0, 0.0]):
+        start = grid.centre_of(grid.index_of(env.position))
+        _, _, terminated, truncated, _ = env.step(np.array(u))
+        assert not (terminated or truncated)
+        worst_error = max(worst_error, float(np.abs(env.position - (start + np.array(u) * voxel)).max()))
+    assert worst_error < 0.03, worst_error
+    # after an off-centre move, hovering (u = 0) re-centres on the voxel: the position origin would stay put
+    env.step(np.array([0.3, 0.0, 0.0]))
+    off = env.position.copy()
+    env.step(np.zeros(3))
+    assert np.abs(env.position - grid.centre_of(grid.index_of(off))).max() < 0.03
+    with pytest.raises(ConfigError, match="waypoint_origin='centre' is invalid"):
+        UavNavEnv(permutation="perm1", action_mode="waypoint", waypoint_origin="centre")
+
+
+@pytest.mark.parametrize(
+    "mode, overrides",
+    [("waypoint", {}), ("waypoint", {"waypoint_origin": "voxel"}), ("continuous", {"command_speed": 2.5})],
+)
 def test_the_astar_follower_flies_every_box_mode(mode, overrides):
     from uav_mujoco.baselines import make_baseline
     from uav_mujoco.policies import fly_episode

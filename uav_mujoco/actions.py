@@ -8,7 +8,8 @@ servos fly a rest-to-rest minimum-jerk trajectory there (``moves``), so every st
 voxel centre, at rest. A continuous action u in [-1, 1]^3 is a velocity command u * max_speed held for
 the step; out-of-range values are clipped to the box, non-finite or non-numeric ones raise. A waypoint
 action u in [-1, 1]^3 is Eq. 1 with a continuous increment: P_{t+1} = P_t + u * voxel size, flown
-rest-to-rest like a discrete move (so it needs no velocity in the observation).
+rest-to-rest like a discrete move (so it needs no velocity in the observation); P_t is the UAV's position
+or, with ``waypoint_origin='voxel'``, the centre of its voxel as in the discrete mode.
 
 Each mode is a small object with the same three parts: ``space``, ``command(action)`` (the validated,
 normalised command, also the unit of the step-cost reward term) and the controller pair
@@ -126,16 +127,32 @@ class VelocityCommand:
         return self._velocity
 
 
+WAYPOINT_ORIGINS = ("position", "voxel")
+"""Where a waypoint move starts counting: the UAV's position, or the centre of the voxel it is in."""
+
+
 class WaypointMoves(DiscreteMoves):
-    """u in [-1, 1]^3: a rest-to-rest move to P + u * voxel size (Eq. 1 with a continuous increment)."""
+    """u in [-1, 1]^3: a rest-to-rest move to P + u * voxel size (Eq. 1 with a continuous increment).
+
+    P is the UAV's position (``origin='position'``), or the centre of the voxel it is in
+    (``origin='voxel'``, as the discrete mode's Eq. 1): then the target depends only on what the
+    observation holds (the map is aligned to that voxel), a saturated component lands exactly on the
+    neighbouring voxel's centre as a discrete move does, and errors do not accumulate from step to step."""
 
     name = WAYPOINT
+
+    def __init__(self, grid: VoxelGrid, move_time: float, gain: float, servo_lag: float, origin: str = "position"):
+        super().__init__(grid, move_time, gain, servo_lag)
+        if origin not in WAYPOINT_ORIGINS:
+            raise ValueError(f"origin={origin!r} is invalid: allowed are {', '.join(WAYPOINT_ORIGINS)}")
+        self.origin = origin
 
     def command(self, action) -> np.ndarray:
         return np.clip(continuous_vector(action), -1.0, 1.0)
 
     def begin(self, command: np.ndarray, position: np.ndarray, velocity: np.ndarray, times: np.ndarray) -> None:
-        self.target = position + command * self.grid.voxel
+        start = position if self.origin == "position" else self.grid.centre_of(self.grid.index_of(position))
+        self.target = start + command * self.grid.voxel
         self._plan(position, velocity, times)
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
-from .actions import MODE_NAMES
+from .actions import MODE_NAMES, WAYPOINT_ORIGINS
 from .errors import check_choice, check_int_range, check_non_negative, check_positive, fail
 from .rewards import RewardConfig
 from .scene_config import SceneConfig
@@ -29,6 +29,9 @@ class EnvConfig:
     action_mode: str = "discrete"
     """'discrete' (Discrete(27), DQN and PPO), 'continuous' (Box(-1, 1, (3,)) velocity command, DDPG) or
     'waypoint' (Box(-1, 1, (3,)): a rest-to-rest move of u voxels per axis, Eq. 1 with a continuous dP)."""
+    waypoint_origin: str = "position"
+    """Waypoint mode: where the move u * voxel size starts, 'position' (the UAV's) or 'voxel' (the centre of
+    the voxel it is in, as a discrete move: the target then depends only on what the agent observes)."""
     target_distance: float = 4.0
     """Straight-line start-goal distance in m (Table III: 4 or 7)."""
     distance_tolerance: float = 0.25
@@ -75,6 +78,7 @@ class EnvConfig:
             if not isinstance(getattr(self, name), kind):
                 fail(owner, name, getattr(self, name), f"must be a {kind.__name__}")
         check_choice(owner, "action_mode", self.action_mode, MODE_NAMES)
+        check_choice(owner, "waypoint_origin", self.waypoint_origin, WAYPOINT_ORIGINS)
         for name in ("target_distance", "goal_epsilon", "position_gain"):
             check_positive(owner, name, getattr(self, name))
         for name in ("distance_tolerance", "spawn_clearance", "mover_clearance"):

@@ -287,8 +287,10 @@ def make_action_mode(config: EnvConfig, grid) -> ActionMode:
     """The controller of ``config.action_mode`` on ``grid``, with the UAV's limits."""
     uav = config.scene.uav
     if config.action_mode in (DISCRETE, WAYPOINT):
-        kind = DiscreteMoves if config.action_mode == DISCRETE else WaypointMoves
-        return kind(grid, config.move_time, config.position_gain, servo_lag=uav.mass / uav.velocity_gain)
+        lag = uav.mass / uav.velocity_gain
+        if config.action_mode == DISCRETE:
+            return DiscreteMoves(grid, config.move_time, config.position_gain, servo_lag=lag)
+        return WaypointMoves(grid, config.move_time, config.position_gain, lag, origin=config.waypoint_origin)
     return VelocityCommand(config.speed_scale)
 
 
