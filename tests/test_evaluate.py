@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import importlib.util
 import json
 from pathlib import Path
@@ -20,6 +21,9 @@ ROOT = Path(__file__).resolve().parent.parent
 _spec = importlib.util.spec_from_file_location("evaluate_cli", ROOT / "training" / "evaluate.py")
 evaluate_cli = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(evaluate_cli)
+_probe_spec = importlib.util.spec_from_file_location("probe_cli", ROOT / "training" / "probe_timeouts.py")
+probe_cli = importlib.util.module_from_spec(_probe_spec)
+_probe_spec.loader.exec_module(probe_cli)
 
 
 @pytest.mark.parametrize("permutation", ["perm1", "perm2"])
@@ -53,7 +57,7 @@ def test_outcome_classification():
 
 
 @pytest.mark.parametrize("algorithm", ["ppo", "dqn"])
-def test_models_load_with_and_without_vecnormalize(tmp_path, algorithm):
+def test_models_load_with_and_without_vecnormalize(tmp_path, algorithm, capsys):
     preset = load_preset(algorithm)
     preset["hyperparameters"].update(
         {"n_steps": 32, "batch_size": 32}
@@ -94,6 +98,12 @@ def test_models_load_with_and_without_vecnormalize(tmp_path, algorithm):
     obs, _ = make_env("perm1").reset(seed=0)
     action, _ = loaded.model.predict({k: v[None] for k, v in obs.items()}, deterministic=True)
     assert np.asarray(action).shape[0] == 1
+    # the timeout probe flies the same policy folder and counts every episode's outcome
+    capsys.readouterr()
+    assert probe_cli.main(["--model", str(folder), "--permutation", "perm1", "--episodes", "2"]) == 0
+    summary = capsys.readouterr().out.splitlines()[0]
+    counts = ast.literal_eval(summary.split(": ", 1)[1])  # the printed {outcome: episodes} dict
+    assert sum(counts.values()) == 2 and set(counts) <= {"success", "static", "dynamic", "timeout"}
 
 
 def test_a_preset_env_table_reaches_training_saving_and_loading(tmp_path):
@@ -162,6 +172,21 @@ def test_bad_preset_env_tables_are_refused(change, message):
 def test_bad_arguments_are_refused_with_the_valid_values(argv, message, capsys):
     with pytest.raises(SystemExit) as exit_info:
         evaluate_cli.parse_args(argv)
+    assert exit_info.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--model", "m", "--episodes", "0"], "--episodes=0 is invalid: must be >= 1"),
+        (["--model", "m", "--tail", "1"], "--tail=1 is invalid: must be >= 2"),
+        (["--model", "m", "--permutation", "perm9"], "invalid choice: 'perm9'"),
+    ],
+)
+def test_the_timeout_probe_refuses_bad_arguments(argv, message, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        probe_cli.main(argv)
     assert exit_info.value.code == 2
     assert message in capsys.readouterr().err
 
