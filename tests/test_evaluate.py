@@ -182,6 +182,7 @@ def test_bad_arguments_are_refused_with_the_valid_values(argv, message, capsys):
         (["--model", "m", "--episodes", "0"], "--episodes=0 is invalid: must be >= 1"),
         (["--model", "m", "--tail", "1"], "--tail=1 is invalid: must be >= 2"),
         (["--model", "m", "--permutation", "perm9"], "invalid choice: 'perm9'"),
+        (["--model", "no/such/model.zip"], "--model='no/such/model.zip' is invalid: no such file"),
     ],
 )
 def test_the_timeout_probe_refuses_bad_arguments(argv, message, capsys):

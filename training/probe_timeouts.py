@@ -32,12 +32,17 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--episodes={args.episodes} is invalid: must be >= 1")
     if args.tail < 2:
         parser.error(f"--tail={args.tail} is invalid: must be >= 2")
+    if not Path(args.model).exists():
+        parser.error(f"--model={args.model!r} is invalid: no such file or folder")
 
-    from uav_mujoco.agents.loading import load_model
+    from uav_mujoco.agents.evaluation import flight
     from uav_mujoco.policies import fly_episode, outcome
 
-    loaded = load_model(args.model)
-    env = loaded.make_env(args.permutation)
+    try:  # the evaluation's own loader: the model's env, its VecNormalize statistics, deterministic actions
+        env, policy, on_start, _ = flight(args.model, args.permutation)
+    except ValueError as error:  # a model that cannot be read or does not fit
+        print(f"error: {error}", file=sys.stderr)
+        return 2
     uav = env.unwrapped
     counts: Counter[int] = Counter()
     outcomes: Counter[str] = Counter()
@@ -47,9 +52,7 @@ def main(argv: list[str] | None = None) -> int:
         def record(cells=cells) -> None:
             cells.append(tuple(int(v) for v in uav.scene.grid.index_of(uav.position)))
 
-        info, _ = fly_episode(
-            env, lambda obs: loaded.model.predict(obs, deterministic=True)[0], args.seed_start + i, after_step=record
-        )
+        info, _ = fly_episode(env, policy, args.seed_start + i, on_start, after_step=record)
         kind = outcome(info)
         outcomes[kind] += 1
         if kind == "timeout":
