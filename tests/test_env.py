@@ -10,7 +10,7 @@ from uav_mujoco import ENV_IDS, PERMUTATIONS, UavNavEnv
 from uav_mujoco.actions import DIRECTIONS, HOVER, direction_index
 from uav_mujoco.errors import ConfigError
 from uav_mujoco.policies import AStarFollower, fly_episode
-from uav_mujoco.rewards import REWARD_PRESETS, TERMS
+from uav_mujoco.rewards import REWARD_PRESETS, TERMS, RewardConfig
 from uav_mujoco.scene_config import SceneConfig
 
 TERM_KEYS = [f"reward_{t}" for t in TERMS]
@@ -101,9 +101,30 @@ def test_reward_is_the_sum_of_the_info_terms(preset):
 
 
 def test_reward_presets_hold_table_one():
-    assert vars(REWARD_PRESETS["dqn"]) == dict(goal=100.0, collision=-30.0, dist=4.0, time=-0.05, step=-0.001)
-    assert vars(REWARD_PRESETS["ddpg"]) == dict(goal=100.0, collision=-30.0, dist=4.0, time=0.0, step=-0.001)
-    assert vars(REWARD_PRESETS["ppo"]) == dict(goal=10.0, collision=-10.0, dist=0.1, time=0.0, step=-0.001)
+    table = dict(revisit=0.0)  # the one term not in the paper is off in every preset
+    assert vars(REWARD_PRESETS["dqn"]) == dict(goal=100.0, collision=-30.0, dist=4.0, time=-0.05, step=-0.001, **table)
+    assert vars(REWARD_PRESETS["ddpg"]) == dict(goal=100.0, collision=-30.0, dist=4.0, time=0.0, step=-0.001, **table)
+    assert vars(REWARD_PRESETS["ppo"]) == dict(goal=10.0, collision=-10.0, dist=0.1, time=0.0, step=-0.001, **table)
+
+
+def test_revisit_cost_falls_on_steps_that_end_in_an_earlier_voxel():
+    """A loop A -> B -> A -> B pays the cost from the third step on; hovering pays it; new voxels do not."""
+    reward = RewardConfig(revisit=-1.5)
+    env = UavNavEnv(permutation="perm1", reward=reward)
+    env.reset(seed=0)
+    here = env.scene.grid.index_of(env.position)
+    step_to = {d: direction_index(d) for d in [(1, 0, 0), (-1, 0, 0), (0, 1, 0)]}
+    assert not env.scene.occupied[tuple(here + [1, 0, 0])] and not env.scene.occupied[tuple(here + [1, 1, 0])]
+    paid = []
+    for d in [(1, 0, 0), (-1, 0, 0), (1, 0, 0), (0, 1, 0)]:
+        _, _, _, _, info = env.step(step_to[d])
+        paid.append(info["reward_revisit"])
+    _, _, _, _, info = env.step(HOVER)
+    paid.append(info["reward_revisit"])
+    assert paid == [0.0, -1.5, -1.5, 0.0, -1.5]
+    env.reset(seed=0)  # the memory starts afresh
+    _, _, _, _, info = env.step(step_to[(1, 0, 0)])
+    assert info["reward_revisit"] == 0.0
 
 
 def _contacts_at(env, position):

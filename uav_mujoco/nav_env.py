@@ -122,6 +122,8 @@ class UavNavEnv(gym.Env):
         self._path_length = 0.0
         self._ended = False
         self._distance = self.distance_to_goal
+        self._visited[:] = False
+        self._visited[self._voxel_of(self.position)] = True
         _, info = self._info(terms={name: 0.0 for name in rewards.TERMS}, success=False, collision="none")
         return self._observation(), info
 
@@ -130,6 +132,8 @@ class UavNavEnv(gym.Env):
         same_model = self.scene is not None and self.scene.model is scene.model
         self.scene = scene
         self._planner = GridPlanner(scene.occupied)
+        self._visited = np.zeros(scene.occupied.shape, dtype=bool)
+        """Lattice voxels the UAV has been in since the reset (for the revisit term)."""
         if same_model:
             self.sensor.set_static(scene.occupied)
             return
@@ -162,6 +166,10 @@ class UavNavEnv(gym.Env):
     def velocity(self) -> np.ndarray:
         """The UAV's velocity in m/s."""
         return self.data.qvel[self.scene.uav_dof].copy()
+
+    def _voxel_of(self, position: np.ndarray) -> tuple[int, ...]:
+        grid = self.scene.grid
+        return tuple(int(i) for i in np.clip(grid.index_of(position), 0, np.asarray(grid.shape) - 1))
 
     def place_uav(self, position, velocity=(0.0, 0.0, 0.0)) -> None:
         """Put the UAV at ``position`` with ``velocity`` (for tests and scripted starts); the goal stays."""
@@ -201,12 +209,16 @@ class UavNavEnv(gym.Env):
         previous, self._distance = self._distance, float(np.linalg.norm(self.episode.goal - position))
         collided = collision != "none"
         success = not collided and self._distance < cfg.goal_epsilon
+        voxel = self._voxel_of(position)
+        revisited = bool(self._visited[voxel])
+        self._visited[voxel] = True
         terms = {
             "goal": rewards.goal_term(success),
             "collision": rewards.collision_term(collided),
             "dist": rewards.dist_term(previous, self._distance),
             "time": rewards.time_term(),
             "step": rewards.step_term(command),
+            "revisit": rewards.revisit_term(revisited),
         }
         self._steps += 1
         self._ended = success or collided

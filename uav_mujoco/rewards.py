@@ -1,7 +1,9 @@
 """Reward of Eq. 2, R = R_goal + R_collision + R_dist + R_time + R_step, as small unscaled terms.
 
 Each term returns an unscaled value; ``RewardConfig`` holds the scales (with their signs). The presets
-hold exactly the paper's Table I values.
+hold exactly the paper's Table I values. One term is not in the paper: ``revisit`` (scale 0 in every
+preset), a cost for ending a step in a voxel the UAV has already been in, which makes a loop between
+voxels cost more than the living penalty alone.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ import numpy as np
 
 from .errors import check_choice, fail
 
-TERMS = ("goal", "collision", "dist", "time", "step")
+TERMS = ("goal", "collision", "dist", "time", "step", "revisit")
 
 
 def goal_term(reached: bool) -> float:
@@ -40,15 +42,22 @@ def step_term(command: np.ndarray) -> float:
     return float(np.linalg.norm(command))
 
 
+def revisit_term(revisited: bool) -> float:
+    """1 when the step ends in a lattice voxel the UAV was in at the reset or after an earlier step
+    (staying in its voxel counts): the loop cost's unit (not in the paper)."""
+    return 1.0 if revisited else 0.0
+
+
 @dataclass(frozen=True)
 class RewardConfig:
-    """Scales of the Eq. 2 terms; the sign is in the scale (collision, time and step are penalties)."""
+    """Scales of the Eq. 2 terms; the sign is in the scale (collision, time, step and revisit are penalties)."""
 
     goal: float = 10.0
     collision: float = -10.0
     dist: float = 0.1
     time: float = 0.0
     step: float = -0.001
+    revisit: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
