@@ -133,9 +133,28 @@ def test_voxel_origin_waypoints_count_from_the_voxel_centre():
         UavNavEnv(permutation="perm1", action_mode="waypoint", waypoint_origin="centre")
 
 
+def test_snapped_waypoints_land_on_the_rounded_neighbour_centre():
+    env = UavNavEnv(permutation="perm1", action_mode="waypoint", waypoint_origin="voxel", waypoint_snap=True)
+    env.reset(seed=0)
+    grid = env.scene.grid
+    for u, move in (([0.4, 0.0, 0.0], [0, 0, 0]), ([0.6, -0.7, 0.2], [1, -1, 0]), ([-0.51, 0.0, 0.49], [-1, 0, 0])):
+        start = grid.index_of(env.position)
+        _, _, terminated, truncated, info = env.step(np.array(u))
+        assert not (terminated or truncated)
+        assert np.abs(env.position - grid.centre_of(start + np.array(move))).max() < 0.03
+        assert info["reward_step"] == pytest.approx(env.config.reward.step * np.linalg.norm(move))
+    with pytest.raises(ConfigError, match="waypoint_snap=True is invalid: needs waypoint_origin='voxel'"):
+        UavNavEnv(permutation="perm1", action_mode="waypoint", waypoint_snap=True)
+
+
 @pytest.mark.parametrize(
     "mode, overrides",
-    [("waypoint", {}), ("waypoint", {"waypoint_origin": "voxel"}), ("continuous", {"command_speed": 2.5})],
+    [
+        ("waypoint", {}),
+        ("waypoint", {"waypoint_origin": "voxel"}),
+        ("waypoint", {"waypoint_origin": "voxel", "waypoint_snap": True}),
+        ("continuous", {"command_speed": 2.5}),
+    ],
 )
 def test_the_astar_follower_flies_every_box_mode(mode, overrides):
     from uav_mujoco.baselines import make_baseline

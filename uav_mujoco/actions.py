@@ -137,18 +137,31 @@ class WaypointMoves(DiscreteMoves):
     P is the UAV's position (``origin='position'``), or the centre of the voxel it is in
     (``origin='voxel'``, as the discrete mode's Eq. 1): then the target depends only on what the
     observation holds (the map is aligned to that voxel), a saturated component lands exactly on the
-    neighbouring voxel's centre as a discrete move does, and errors do not accumulate from step to step."""
+    neighbouring voxel's centre as a discrete move does, and errors do not accumulate from step to step.
+    With ``snap=True`` (voxel origin only) each component is rounded to -1, 0 or 1 first: every move then
+    ends on a voxel centre, the 27 moves of the discrete mode chosen by a continuous action."""
 
     name = WAYPOINT
 
-    def __init__(self, grid: VoxelGrid, move_time: float, gain: float, servo_lag: float, origin: str = "position"):
+    def __init__(
+        self,
+        grid: VoxelGrid,
+        move_time: float,
+        gain: float,
+        servo_lag: float,
+        origin: str = "position",
+        snap: bool = False,
+    ):
         super().__init__(grid, move_time, gain, servo_lag)
         if origin not in WAYPOINT_ORIGINS:
             raise ValueError(f"origin={origin!r} is invalid: allowed are {', '.join(WAYPOINT_ORIGINS)}")
-        self.origin = origin
+        if snap and origin != "voxel":
+            raise ValueError("snap=True is invalid with origin='position': moves snap to voxel centres")
+        self.origin, self.snap = origin, snap
 
     def command(self, action) -> np.ndarray:
-        return np.clip(continuous_vector(action), -1.0, 1.0)
+        command = np.clip(continuous_vector(action), -1.0, 1.0)
+        return np.round(command) if self.snap else command
 
     def begin(self, command: np.ndarray, position: np.ndarray, velocity: np.ndarray, times: np.ndarray) -> None:
         start = position if self.origin == "position" else self.grid.centre_of(self.grid.index_of(position))

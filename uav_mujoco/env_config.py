@@ -32,6 +32,9 @@ class EnvConfig:
     waypoint_origin: str = "position"
     """Waypoint mode: where the move u * voxel size starts, 'position' (the UAV's) or 'voxel' (the centre of
     the voxel it is in, as a discrete move: the target then depends only on what the agent observes)."""
+    waypoint_snap: bool = False
+    """Waypoint mode from the voxel centre: round u to the nearest of -1, 0, 1 per axis, so that every move
+    ends on a voxel centre as a discrete move does (a continuous actor over the 27 discrete moves)."""
     target_distance: float = 4.0
     """Straight-line start-goal distance in m (Table III: 4 or 7)."""
     distance_tolerance: float = 0.25
@@ -102,9 +105,11 @@ class EnvConfig:
                     self.command_speed,
                     f"must be <= the UAV's max_speed={self.scene.uav.max_speed:g} m/s (its actuators' range)",
                 )
-        for name in ("observe_velocity", "observe_offset", "reuse_model"):
+        for name in ("observe_velocity", "observe_offset", "reuse_model", "waypoint_snap"):
             if not isinstance(getattr(self, name), bool):
                 fail(owner, name, getattr(self, name), "must be True or False")
+        if self.waypoint_snap and self.waypoint_origin != "voxel":
+            fail(owner, "waypoint_snap", True, "needs waypoint_origin='voxel' (moves snap to voxel centres)")
         substeps = self.period / self.scene.timestep
         if abs(substeps - round(substeps)) > 1e-6 or round(substeps) < 1:
             fail(

@@ -302,7 +302,9 @@ def make_action_mode(config: EnvConfig, grid) -> ActionMode:
         lag = uav.mass / uav.velocity_gain
         if config.action_mode == DISCRETE:
             return DiscreteMoves(grid, config.move_time, config.position_gain, servo_lag=lag)
-        return WaypointMoves(grid, config.move_time, config.position_gain, lag, origin=config.waypoint_origin)
+        return WaypointMoves(
+            grid, config.move_time, config.position_gain, lag, origin=config.waypoint_origin, snap=config.waypoint_snap
+        )
     return VelocityCommand(config.speed_scale)
 
 
