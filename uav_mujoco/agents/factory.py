@@ -17,6 +17,7 @@ from torch import nn
 
 from ..nav_env import make_env
 from ..sensor import MapConfig
+from .collision_replay import CollisionReplayBuffer
 from .extractor import VoxelExtractor
 from .presets import preset_reward
 
@@ -198,10 +199,24 @@ def hyperparameters(preset: dict[str, Any]) -> dict[str, Any]:
 
 
 def replay_settings(preset: dict[str, Any]) -> dict[str, Any]:
-    """Replay-buffer arguments of the off-policy algorithms (none for PPO)."""
+    """Replay-buffer arguments of the off-policy algorithms (none for PPO); with a preset's
+    ``collision_replay`` share above 0, the buffer that mixes in known-rule collisions."""
     if preset["algorithm"] not in ("dqn", "ddpg"):
         return {}
-    return {"replay_buffer_kwargs": {"handle_timeout_termination": True}}
+    kwargs: dict[str, Any] = {"handle_timeout_termination": True}
+    share = float(preset.get("collision_replay", 0.0))
+    if share <= 0.0:
+        return {"replay_buffer_kwargs": kwargs}
+    reward = preset_reward(preset)
+    kwargs.update(
+        share=share,
+        occupancy_channel=list(preset.get("map_channels", ["occupancy"])).index("occupancy"),
+        collision_reward=reward.collision,
+        time_reward=reward.time,
+        step_reward=reward.step,
+        discrete=preset["action_mode"] == "discrete",
+    )
+    return {"replay_buffer_class": CollisionReplayBuffer, "replay_buffer_kwargs": kwargs}
 
 
 def build_model(

@@ -133,6 +133,7 @@ def validate(preset: dict[str, Any]) -> None:
     share = preset.get("policy", {}).get("share_extractor", False)
     if not isinstance(share, bool):
         raise ConfigError(f"policy.share_extractor={share!r} is invalid: must be true or false")
+    _validate_collision_replay(preset, tuple(channels))
     hyper = preset["hyperparameters"]
     for key, value in hyper.items():
         if isinstance(value, bool) or not isinstance(value, (int, float)) or value != value:
@@ -144,6 +145,28 @@ def validate(preset: dict[str, Any]) -> None:
     for key in ("target_policy_noise", "target_noise_clip"):
         if not 0 <= hyper.get(key, 0.0) < float("inf"):
             raise ConfigError(f"hyperparameters.{key}={hyper[key]!r} is invalid: must be a finite number >= 0")
+
+
+def _validate_collision_replay(preset: dict[str, Any], channels: tuple[str, ...]) -> None:
+    """``collision_replay`` (DQN, DDPG): a share in [0, 1) of each replay batch made of known-rule collisions
+    (``collision_replay.py``); exact only where a move's target is a voxel the map describes."""
+    share = preset.get("collision_replay", 0.0)
+    if isinstance(share, bool) or not isinstance(share, (int, float)) or not 0.0 <= share < 1.0:
+        raise ConfigError(f"collision_replay={share!r} is invalid: must be a number in [0, 1) (0: off)")
+    if share == 0.0:
+        return
+    if preset["algorithm"] == "ppo":
+        raise ConfigError("collision_replay is invalid for ppo: it has no replay buffer (dqn, ddpg only)")
+    if "occupancy" not in channels:
+        raise ConfigError(f"collision_replay={share} needs the 'occupancy' map channel; map_channels={list(channels)}")
+    origin = preset.get(ENV_TABLE, {}).get("waypoint_origin", "position")
+    if preset["action_mode"] != "discrete" and (preset["action_mode"] != "waypoint" or origin != "voxel"):
+        raise ConfigError(
+            f"collision_replay={share} needs moves to known voxels: action_mode 'discrete', or 'waypoint' with "
+            f"env.waypoint_origin='voxel' (got action_mode={preset['action_mode']!r}, waypoint_origin={origin!r})"
+        )
+    if preset.get("vec_normalize"):
+        raise ConfigError(f"collision_replay={share} is invalid with vec_normalize = true (rewards are raw)")
 
 
 def preset_reward(preset: dict[str, Any]):
