@@ -12,6 +12,7 @@ from uav_mujoco.errors import ConfigError
 from uav_mujoco.policies import AStarFollower, fly_episode
 from uav_mujoco.rewards import REWARD_PRESETS, TERMS, RewardConfig
 from uav_mujoco.scene_config import SceneConfig
+from uav_mujoco.sensor import MapConfig
 
 TERM_KEYS = [f"reward_{t}" for t in TERMS]
 EPISODE_KEYS = ["is_success", "collision", "path_length", "start_goal_distance", "optimal_path_length", "steps"]
@@ -323,3 +324,23 @@ def test_a_given_scene_is_used_as_it_is():
     env = UavNavEnv(permutation="perm3", scene=SceneConfig(kind="empty", n_movers=2))
     env.reset(seed=0)
     assert env.scene.config.kind == "empty" and len(env.scene.mover_geoms) == 2
+
+
+def test_visited_and_revisited_channels_remember_entries():
+    """A -> B -> A -> B: B is marked visited at once and revisited on its second entry; hovering adds none."""
+    env = UavNavEnv(permutation="perm1", map=MapConfig(channels=("occupancy", "visited", "revisited")))
+    obs, _ = env.reset(seed=0)
+    c = env.config.map.size // 2
+    here, east = (c, c, c), (c + 1, c, c)
+    assert obs["map"][1][here] == 1 and obs["map"][1].sum() == 1 and obs["map"][2].sum() == 0
+    forth, back = direction_index((1, 0, 0)), direction_index((-1, 0, 0))
+    seen = []
+    for action in (forth, back, HOVER, forth):
+        obs, _, terminated, _, _ = env.step(action)
+        assert not terminated
+        seen.append((int(obs["map"][1].sum()), int(obs["map"][2].sum())))
+    # the window moves with the UAV: after the last step it sits on B, with A to its west
+    assert seen == [(2, 0), (2, 1), (2, 1), (2, 2)]
+    assert obs["map"][2][here] == 1 and obs["map"][2][(c - 1, c, c)] == 1 and obs["map"][2][east] == 0
+    env.reset(seed=0)
+    assert env.sensor.observe(env.data)[2].sum() == 0  # the reset forgets

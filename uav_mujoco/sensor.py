@@ -12,7 +12,10 @@ Channels (``MapConfig.channels``, any order, each at most once):
 - ``previous``: the ``occupancy`` channel of the previous step (zeros after reset): motion cue;
 - ``occluded``: 1 where the voxel is hidden from the UAV by an occupied voxel (needs ``visibility``);
 - ``visited``: 1 where the UAV's voxel has been since the reset (its own voxel included): a memory of
-  the episode, so that a policy can tell a loop from progress (not in the paper).
+  the episode, so that a policy can tell a loop from progress (not in the paper);
+- ``revisited``: 1 where the UAV has entered the voxel at least twice since the reset (the reset's voxel
+  counts as one entry, staying put is no new one): in a loop between voxels the third visit then looks
+  different from the second, which ``visited`` alone cannot show (not in the paper).
 With ``visibility=True`` the ``occupancy`` and ``movers`` channels keep only voxels the UAV can see: a
 voxel is seen when no occupied voxel lies on the straight segment from the centre voxel to it (sampled
 every quarter voxel); occluded voxels read 0 there and 1 in ``occluded``.
@@ -31,7 +34,7 @@ from .errors import check_int_range, fail
 from .grid import VoxelGrid
 from .occupancy import sphere_voxels, voxelise
 
-MAP_CHANNELS = ("occupancy", "movers", "previous", "occluded", "visited")
+MAP_CHANNELS = ("occupancy", "movers", "previous", "occluded", "visited", "revisited")
 
 
 @dataclass(frozen=True)
@@ -94,7 +97,10 @@ class VoxelSensor:
             else None
         )
         self._previous = np.zeros((config.size,) * 3, dtype=np.uint8)
-        self._visited: np.ndarray | None = np.zeros_like(self._padded) if "visited" in config.channels else None
+        memory = {"visited", "revisited"} & set(config.channels)
+        self._visits: np.ndarray | None = np.zeros_like(self._padded) if memory else None
+        """Entries into each voxel since the reset (saturating at 255), on the padded lattice."""
+        self._last_cell: tuple[int, int, int] | None = None
         self._paths = _sight_lines(config.size) if config.visibility else None
 
     def set_static(self, static_occupied: np.ndarray) -> None:
@@ -104,8 +110,9 @@ class VoxelSensor:
 
     def reset(self) -> None:
         self._previous[:] = 0
-        if self._visited is not None:
-            self._visited[:] = 0
+        if self._visits is not None:
+            self._visits[:] = 0
+        self._last_cell = None
 
     def centre_index(self, pos) -> np.ndarray:
         """Lattice index of the map's centre voxel for a UAV at ``pos`` (the voxel it is in, kept in the grid)."""
@@ -142,6 +149,11 @@ class VoxelSensor:
             visible = 1 - occluded
             occupancy = occupancy * visible
             movers = movers * visible if movers is not None else None
+        if self._visits is not None:
+            cell = tuple(int(v) for v in first + 2 * self._half)  # the UAV's voxel in the padded lattice
+            if cell != self._last_cell:
+                self._visits[cell] = min(int(self._visits[cell]) + 1, 255)
+                self._last_cell = cell  # type: ignore[assignment]
         out = np.empty((len(self.config.channels), n, n, n), dtype=np.uint8)
         for c, name in enumerate(self.config.channels):
             if name == "occupancy":
@@ -150,13 +162,11 @@ class VoxelSensor:
                 out[c] = movers if movers is not None else 0
             elif name == "previous":
                 out[c] = self._previous
-            elif name == "visited":
-                visited = self._visited
-                assert visited is not None  # allocated when the channel is configured
-                i, j, k = first + 2 * self._half  # the UAV's voxel in the padded lattice
-                visited[i, j, k] = 1
+            elif name in ("visited", "revisited"):
+                visits = self._visits
+                assert visits is not None  # allocated when either channel is configured
                 i, j, k = first + self._half
-                out[c] = visited[i : i + n, j : j + n, k : k + n]
+                out[c] = visits[i : i + n, j : j + n, k : k + n] >= (1 if name == "visited" else 2)
             else:
                 assert occluded is not None  # the channel implies visibility (MapConfig checks it)
                 out[c] = occluded
