@@ -11,8 +11,8 @@ torch = pytest.importorskip("torch")
 from stable_baselines3.common.buffers import DictReplayBuffer  # noqa: E402
 
 from uav_mujoco import UavNavEnv  # noqa: E402
-from uav_mujoco.actions import DIRECTIONS  # noqa: E402
-from uav_mujoco.agents.collision_replay import CENTRE, CollisionReplayBuffer, occupied_neighbours, waypoint_into  # noqa: E402
+from uav_mujoco.actions import DIRECTIONS, HOVER, direction_index  # noqa: E402
+from uav_mujoco.agents.collision_replay import CollisionReplayBuffer, occupied_neighbours, waypoint_into  # noqa: E402
 from uav_mujoco.agents.presets import load_preset, merge, preset_reward, validate  # noqa: E402
 from uav_mujoco.errors import ConfigError  # noqa: E402
 
@@ -24,7 +24,7 @@ def test_neighbour_block_follows_the_move_index_order():
     maps[0, 1, 8, 6, 7] = 1  # channel 1, neighbour (+1, -1, 0)
     maps[0, 1, 7, 7, 7] = 1  # the UAV's own voxel never counts
     found = occupied_neighbours(maps, 1)[0]
-    assert torch.nonzero(found).flatten().tolist() == [9 * 2 + 3 * 0 + 1] and not found[CENTRE]
+    assert torch.nonzero(found).flatten().tolist() == [9 * 2 + 3 * 0 + 1] and not found[HOVER]
     assert not occupied_neighbours(maps, 0).any()
 
 
@@ -55,7 +55,7 @@ def test_the_rule_holds_for_most_flown_moves_into_occupied_voxels(mode, low):
                 _, _, _, _, info = trial.step(action)
                 collided += info["collision"] != "none"
                 tried += 1
-            free = [i for i in range(27) if not neighbours[i] and i != CENTRE]
+            free = [i for i in range(27) if not neighbours[i] and i != HOVER]
             move = int(rng.choice(free))
             obs, _, terminated, truncated, _ = env.step(DIRECTIONS[move] if mode == "waypoint" else move)
             if terminated or truncated:
@@ -97,9 +97,7 @@ def test_batches_hold_the_share_of_collisions_with_the_preset_reward(algorithm):
         moves = actions.flatten().long()
         step = torch.as_tensor(DIRECTIONS, dtype=torch.float32)[moves].norm(dim=1)
     else:
-        moves = (
-            9 * (torch.round(actions[:, 0]) + 1) + 3 * (torch.round(actions[:, 1]) + 1) + torch.round(actions[:, 2]) + 1
-        ).long()
+        moves = torch.tensor([direction_index(torch.round(a).tolist()) for a in actions])
         step = actions.norm(dim=1)
     assert neighbours[synthetic].gather(1, moves[:, None]).all()  # each move enters an occupied voxel
     reward = preset_reward(preset)

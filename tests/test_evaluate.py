@@ -156,38 +156,35 @@ def test_bad_preset_env_tables_are_refused(change, message):
         merge(load_preset("ddpg"), parse_assignment(change))
 
 
+CLIS = {"evaluate": evaluate_cli.parse_args, "probe": probe_cli.main}
+"""The argument parsers of ``training/evaluate.py`` and ``training/probe_timeouts.py``."""
+
+
 @pytest.mark.parametrize(
-    "argv, message",
+    "cli, argv, message",
     [
         (
+            "evaluate",
             ["--baselines", "astar", "--permutations", "perm9"],
             "--permutations='perm9' is invalid: valid values are perm1",
         ),
-        (["--baselines", "dijkstra"], "--baselines='dijkstra' is invalid: valid values are astar, local-astar, greedy"),
-        ([], "nothing to evaluate"),
-        (["--baselines", "greedy", "--episodes", "0"], "--episodes=0 is invalid"),
-        (["--model", "no/such/model.zip"], "--model='no/such/model.zip' is invalid: no such file"),
+        (
+            "evaluate",
+            ["--baselines", "dijkstra"],
+            "--baselines='dijkstra' is invalid: valid values are astar, local-astar, greedy",
+        ),
+        ("evaluate", [], "nothing to evaluate"),
+        ("evaluate", ["--baselines", "greedy", "--episodes", "0"], "--episodes=0 is invalid"),
+        ("evaluate", ["--model", "no/such/model.zip"], "--model='no/such/model.zip' is invalid: no such file"),
+        ("probe", ["--model", "m", "--episodes", "0"], "--episodes=0 is invalid: must be >= 1"),
+        ("probe", ["--model", "m", "--tail", "1"], "--tail=1 is invalid: must be >= 2"),
+        ("probe", ["--model", "m", "--permutation", "perm9"], "invalid choice: 'perm9'"),
+        ("probe", ["--model", "no/such/model.zip"], "--model='no/such/model.zip' is invalid: no such file"),
     ],
 )
-def test_bad_arguments_are_refused_with_the_valid_values(argv, message, capsys):
+def test_bad_arguments_are_refused_with_the_valid_values(cli, argv, message, capsys):
     with pytest.raises(SystemExit) as exit_info:
-        evaluate_cli.parse_args(argv)
-    assert exit_info.value.code == 2
-    assert message in capsys.readouterr().err
-
-
-@pytest.mark.parametrize(
-    "argv, message",
-    [
-        (["--model", "m", "--episodes", "0"], "--episodes=0 is invalid: must be >= 1"),
-        (["--model", "m", "--tail", "1"], "--tail=1 is invalid: must be >= 2"),
-        (["--model", "m", "--permutation", "perm9"], "invalid choice: 'perm9'"),
-        (["--model", "no/such/model.zip"], "--model='no/such/model.zip' is invalid: no such file"),
-    ],
-)
-def test_the_timeout_probe_refuses_bad_arguments(argv, message, capsys):
-    with pytest.raises(SystemExit) as exit_info:
-        probe_cli.main(argv)
+        CLIS[cli](argv)
     assert exit_info.value.code == 2
     assert message in capsys.readouterr().err
 

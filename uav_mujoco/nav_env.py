@@ -123,7 +123,8 @@ class UavNavEnv(gym.Env):
         self._ended = False
         self._distance = self.distance_to_goal
         self._visited[:] = False
-        self._visited[self._voxel_of(self.position)] = True
+        if cfg.reward.revisit:  # the memory costs ~7 us a step: kept only where its term counts
+            self._visited[self._voxel_of(self.position)] = True
         _, info = self._info(terms={name: 0.0 for name in rewards.TERMS}, success=False, collision="none")
         return self._observation(), info
 
@@ -168,8 +169,8 @@ class UavNavEnv(gym.Env):
         return self.data.qvel[self.scene.uav_dof].copy()
 
     def _voxel_of(self, position: np.ndarray) -> tuple[int, ...]:
-        grid = self.scene.grid
-        return tuple(int(i) for i in np.clip(grid.index_of(position), 0, np.asarray(grid.shape) - 1))
+        """The lattice voxel the UAV is in (the sensor's map centre), as an index tuple."""
+        return tuple(int(i) for i in self.sensor.centre_index(position))
 
     def place_uav(self, position, velocity=(0.0, 0.0, 0.0)) -> None:
         """Put the UAV at ``position`` with ``velocity`` (for tests and scripted starts); the goal stays."""
@@ -209,9 +210,11 @@ class UavNavEnv(gym.Env):
         previous, self._distance = self._distance, float(np.linalg.norm(self.episode.goal - position))
         collided = collision != "none"
         success = not collided and self._distance < cfg.goal_epsilon
-        voxel = self._voxel_of(position)
-        revisited = bool(self._visited[voxel])
-        self._visited[voxel] = True
+        revisited = False
+        if cfg.reward.revisit:
+            voxel = self._voxel_of(position)
+            revisited = bool(self._visited[voxel])
+            self._visited[voxel] = True
         terms = {
             "goal": rewards.goal_term(success),
             "collision": rewards.collision_term(collided),

@@ -100,7 +100,7 @@ class VoxelSensor:
         memory = {"visited", "revisited"} & set(config.channels)
         self._visits: np.ndarray | None = np.zeros_like(self._padded) if memory else None
         """Entries into each voxel since the reset (saturating at 255), on the padded lattice."""
-        self._last_cell: tuple[int, int, int] | None = None
+        self._last_cell: tuple[int, ...] | None = None
         self._paths = _sight_lines(config.size) if config.visibility else None
 
     def set_static(self, static_occupied: np.ndarray) -> None:
@@ -153,7 +153,7 @@ class VoxelSensor:
             cell = tuple(int(v) for v in first + 2 * self._half)  # the UAV's voxel in the padded lattice
             if cell != self._last_cell:
                 self._visits[cell] = min(int(self._visits[cell]) + 1, 255)
-                self._last_cell = cell  # type: ignore[assignment]
+                self._last_cell = cell
         out = np.empty((len(self.config.channels), n, n, n), dtype=np.uint8)
         for c, name in enumerate(self.config.channels):
             if name == "occupancy":

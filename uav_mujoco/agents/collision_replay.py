@@ -28,10 +28,10 @@ import torch as th
 from stable_baselines3.common.buffers import DictReplayBuffer
 from stable_baselines3.common.type_aliases import DictReplayBufferSamples
 
-from ..actions import DIRECTIONS
+from ..actions import DIRECTIONS, HOVER
 
-CENTRE = 13
-"""Flat index of the UAV's own voxel in the 3x3x3 block (and of hover among the 27 moves)."""
+# The 3x3x3 block around the map's centre, flattened, is in the order of the 27 moves (``actions``):
+# the UAV's own voxel is at HOVER's index.
 
 
 class CollisionReplayBuffer(DictReplayBuffer):
@@ -72,7 +72,7 @@ def occupied_neighbours(maps: th.Tensor, channel: int) -> th.Tensor:
     """(B, 27) bool: which of the 27 voxels around the map's centre are occupied (the centre itself never)."""
     c = maps.shape[-1] // 2
     block = maps[:, channel, c - 1 : c + 2, c - 1 : c + 2, c - 1 : c + 2].reshape(len(maps), 27) > 0
-    block[:, CENTRE] = False
+    block[:, HOVER] = False
     return block
 
 
