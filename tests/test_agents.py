@@ -436,3 +436,36 @@ def test_ddpg_td3_options_delay_the_actor_and_are_checked():
     ):
         with pytest.raises(ConfigError, match=message):
             validate(merge(load_preset("ddpg", "tuned"), {"hyperparameters": bad}))
+
+
+@pytest.mark.parametrize("algorithm", ["ppo", "dqn", "ddpg"])
+def test_every_optimizer_is_fused_adam_with_the_presets_own_settings(algorithm):
+    from uav_mujoco.agents.factory import build_model, make_vec_env
+
+    preset = load_preset(algorithm, "tuned")
+    venv = make_vec_env("perm1", preset, 0)
+    model = build_model(preset, venv, 0)
+    policy = model.policy
+    optimizers = [policy.optimizer] if algorithm != "ddpg" else [policy.actor.optimizer, policy.critic.optimizer]
+    for optimizer in optimizers:
+        assert isinstance(optimizer, torch.optim.Adam) and optimizer.defaults["fused"] is True
+        # SB3's PPO default (eps 1e-5) survives, and DDPG keeps Table II's weight decay
+        assert optimizer.defaults["eps"] == (1e-5 if algorithm == "ppo" else 1e-8)
+        assert optimizer.defaults["weight_decay"] == (1e-4 if algorithm == "ddpg" else 0.0)
+    venv.close()
+
+
+def test_fused_adam_takes_the_same_step_as_the_loop():
+    torch.manual_seed(0)
+    weights = [torch.randn(32, 16, requires_grad=True), torch.randn(16, requires_grad=True)]
+    copies = [w.detach().clone().requires_grad_(True) for w in weights]
+    loop = torch.optim.Adam(weights, lr=1e-3, weight_decay=1e-4)
+    fused = torch.optim.Adam(copies, lr=1e-3, weight_decay=1e-4, fused=True)
+    for _ in range(5):
+        grads = [torch.randn_like(w) for w in weights]
+        for group, optimizer in ((weights, loop), (copies, fused)):
+            for w, g in zip(group, grads):
+                w.grad = g.clone()
+            optimizer.step()
+    for w, c in zip(weights, copies):
+        assert torch.allclose(w, c, atol=1e-6)
