@@ -3,6 +3,11 @@
     python benchmarks/bench_train.py                          # permutations 1, 2, 6; paper and tuned presets
     python benchmarks/bench_train.py --permutations perm6 --variants tuned --algorithms ddpg
     python benchmarks/bench_train.py --contention-only        # torch threads next to a busy process
+    python benchmarks/bench_train.py --algorithms ddpg --variants tuned --permutations perm6 \
+        --set 'map_channels=["occupancy","visited","revisited"]' --set ddpg.action_mode=waypoint
+
+``--set`` changes the measured presets as ``training/run_curriculum.py --set`` does (a key starting with an
+algorithm's name changes that algorithm only), so a recipe's own settings can be timed.
 
 Each figure is the steady rate: a warm-up ``learn()`` (a first PPO rollout and update, the off-policy
 ``learning_starts`` random steps and a first batch of updates) runs untimed, then a further ``learn()``
@@ -103,8 +108,10 @@ def main() -> None:
     p.add_argument("--contention-only", action="store_true")
     p.add_argument("--no-contention", action="store_true")
     p.add_argument("--settings", help="contention: comma list of substrings selecting the settings to run")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="preset change (repeatable)")
     p.add_argument("--one", help=argparse.SUPPRESS)
     args = p.parse_args()
+    changes_of = preset_changes(p, args)
     if args.one:
         spec = json.loads(args.one)
         print(measure(spec["algorithm"], spec["variant"], spec["permutation"], spec["steps"], spec["changes"]))
@@ -114,6 +121,7 @@ def main() -> None:
     if not args.contention_only:
         for algorithm in args.algorithms.split(","):
             for variant in args.variants.split(","):
+                base = changes_of[algorithm]
                 options = [({}, "")]
                 if algorithm == "ddpg" and variant == "tuned":
                     options.append(({"policy": {"share_extractor": True}}, " + share_extractor"))
@@ -124,13 +132,39 @@ def main() -> None:
                         steps = int(STEPS[algorithm] * args.scale)
                         spec = dict(algorithm=algorithm, variant=variant, permutation=permutation, steps=steps)
                         key = f"{algorithm} {variant}{label} {permutation}"
-                        rows[key] = run_one({**spec, "changes": changes}, env)
+                        rows[key] = run_one({**spec, "changes": combined(base, changes)}, env)
                         print(f"{key}: {rows[key]:.1f} env steps/s", flush=True)
     if not args.no_contention:
         rows.update(contention(int(STEPS["dqn"] * args.scale), args.settings))
-    print(
-        json.dumps({"benchmark": "train", "unit": "env steps/s", "results": {k: round(v, 1) for k, v in rows.items()}})
-    )
+    results = {k: round(v, 1) for k, v in rows.items()}
+    print(json.dumps({"benchmark": "train", "unit": "env steps/s", "sets": args.set, "results": results}))
+
+
+def combined(*changes: dict) -> dict:
+    from uav_mujoco.agents.presets import deep_update
+
+    out: dict = {}
+    for change in changes:
+        deep_update(out, json.loads(json.dumps(change)))  # copies: deep_update keeps references
+    return out
+
+
+def preset_changes(p: argparse.ArgumentParser, args: argparse.Namespace) -> dict[str, dict]:
+    """Each algorithm's ``--set`` changes, checked against every measured preset before anything runs."""
+    from uav_mujoco.agents.presets import ALGORITHMS, load_preset, merge, split_assignments
+    from uav_mujoco.errors import ConfigError
+
+    try:
+        changes_all, by_algorithm = split_assignments(args.set)
+        changes = {a: combined(changes_all, by_algorithm[a]) for a in ALGORITHMS}
+        for algorithm in args.algorithms.split(","):
+            if algorithm not in ALGORITHMS:
+                p.error(f"--algorithms {algorithm!r} is invalid: choose from {', '.join(ALGORITHMS)}")
+            for variant in args.variants.split(","):
+                merge(load_preset(algorithm, variant), changes[algorithm])
+    except ConfigError as error:
+        p.error(str(error))
+    return changes
 
 
 if __name__ == "__main__":

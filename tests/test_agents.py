@@ -295,6 +295,29 @@ def test_preset_overrides():
         merge(load_preset("ppo"), {"hyperparameters": {"gamma": "x"}})
 
 
+def test_set_assignments_split_into_shared_and_per_algorithm_changes():
+    from uav_mujoco.agents.presets import split_assignments
+
+    shared, by_algorithm = split_assignments(
+        ["map_channels=['occupancy','visited']", "ddpg.env.waypoint_snap=true", "ddpg.env.waypoint_origin='voxel'"]
+    )
+    assert shared == {"map_channels": ["occupancy", "visited"]}
+    assert by_algorithm["ddpg"] == {"env": {"waypoint_snap": True, "waypoint_origin": "voxel"}}
+    assert by_algorithm["ppo"] == by_algorithm["dqn"] == {}
+
+
+def test_train_benchmark_refuses_a_bad_set_before_measuring():
+    bench = ROOT / "benchmarks" / "bench_train.py"
+    out = subprocess.run(
+        [sys.executable, str(bench), "--algorithms", "ddpg", "--set", "ddpg.action_mode=bogus"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert out.returncode == 2
+    assert "action_mode='bogus' does not fit ddpg: it takes 'continuous' or 'waypoint'" in out.stderr
+
+
 def test_reward_scales_replace_table_one_scales_in_the_env_and_the_saved_settings():
     from uav_mujoco.agents.factory import preset_env
     from uav_mujoco.agents.loading import _model_env, env_meta

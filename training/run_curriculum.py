@@ -118,7 +118,7 @@ def parser() -> argparse.ArgumentParser:
 
 def build_config(args: argparse.Namespace, p: argparse.ArgumentParser):
     from uav_mujoco.agents.curriculum import RunConfig, resolve_presets
-    from uav_mujoco.agents.presets import ALGORITHMS, parse_assignment
+    from uav_mujoco.agents.presets import ALGORITHMS, deep_update, split_assignments
     from uav_mujoco.errors import ConfigError
 
     algorithms = ALGORITHMS if args.algo == "all" else tuple(a.strip() for a in args.algo.split(","))
@@ -134,13 +134,10 @@ def build_config(args: argparse.Namespace, p: argparse.ArgumentParser):
             data = tomllib.loads(args.config.read_text())
             for key, value in data.items():
                 (changes_by_algo[key].update(value) if key in ALGORITHMS else changes_all.update({key: value}))
-        for text in args.set:
-            change = parse_assignment(text)
-            key = next(iter(change))
-            if key in ALGORITHMS:
-                _deep_update(changes_by_algo[key], change[key])
-            else:
-                _deep_update(changes_all, change)
+        set_all, set_by_algo = split_assignments(args.set)
+        deep_update(changes_all, set_all)
+        for a in ALGORITHMS:
+            deep_update(changes_by_algo[a], set_by_algo[a])
         presets = resolve_presets(algorithms, changes_all, changes_by_algo, args.preset)
         return RunConfig(
             algorithms=tuple(algorithms),
@@ -256,14 +253,6 @@ def new_run_dir(requested: Path | None, p: argparse.ArgumentParser) -> Path:
         except FileExistsError:
             continue
     p.error(f"could not create a new run folder beside {base}")
-
-
-def _deep_update(target: dict, change: dict) -> None:
-    for key, value in change.items():
-        if isinstance(value, dict) and isinstance(target.get(key), dict):
-            _deep_update(target[key], value)
-        else:
-            target[key] = value
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -85,6 +85,30 @@ def parse_assignment(text: str) -> dict[str, Any]:
     return out
 
 
+def split_assignments(texts: list[str]) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
+    """``--set`` assignments as (changes for every algorithm, changes per algorithm): a key starting with
+    an algorithm's name ('ddpg.action_mode=waypoint') goes to that algorithm only."""
+    changes_all: dict[str, Any] = {}
+    by_algorithm: dict[str, dict[str, Any]] = {a: {} for a in ALGORITHMS}
+    for text in texts:
+        change = parse_assignment(text)
+        key = next(iter(change))
+        if key in ALGORITHMS:
+            deep_update(by_algorithm[key], change[key])
+        else:
+            deep_update(changes_all, change)
+    return changes_all, by_algorithm
+
+
+def deep_update(target: dict[str, Any], change: dict[str, Any]) -> None:
+    """Apply the nested ``change`` to ``target`` in place, table by table."""
+    for key, value in change.items():
+        if isinstance(value, dict) and isinstance(target.get(key), dict):
+            deep_update(target[key], value)
+        else:
+            target[key] = value
+
+
 def validate(preset: dict[str, Any]) -> None:
     algorithm = preset.get("algorithm")
     if algorithm not in ALGORITHMS:
