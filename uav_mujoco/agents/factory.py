@@ -19,6 +19,7 @@ from ..nav_env import make_env
 from ..sensor import MapConfig
 from .collision_replay import CollisionReplayBuffer
 from .extractor import VoxelExtractor
+from .occupancy_penalty import occupied_share
 from .presets import preset_reward
 
 
@@ -32,6 +33,10 @@ class DDPGTwoRates(DDPG):
     its features detached, as in DrQ-v2: each gradient step then runs the extractor once on the batch
     and once (without gradients) on the next observations, instead of five times with two backward
     passes. (SB3's own sharing trains the extractor with the actor loss and still runs it five times.)
+
+    With ``occupancy_penalty`` > 0 (not in the paper; ``occupancy_penalty.py``) the actor loss also costs
+    that many reward units per unit of the action's weight on neighbour voxels the map's occupancy channel
+    (index ``occupancy_channel``) marks occupied; the critic's own loss is untouched.
     """
 
     def __init__(
@@ -41,9 +46,13 @@ class DDPGTwoRates(DDPG):
         policy_delay: int = 1,
         target_policy_noise: float = 0.0,
         target_noise_clip: float = 0.0,
+        occupancy_penalty: float = 0.0,
+        occupancy_channel: int = 0,
         **kwargs,
     ):
         self.critic_learning_rate = critic_learning_rate
+        self.occupancy_penalty = float(occupancy_penalty)  # before super().__init__, which calls _setup_model
+        self.occupancy_channel = int(occupancy_channel)
         super().__init__(*args, **kwargs)
         # TD3's other two fixes, off by default (DDPG): the actor and the targets updated every
         # ``policy_delay`` critic steps, and clipped Gaussian noise on the target action
@@ -54,6 +63,8 @@ class DDPGTwoRates(DDPG):
     def _setup_model(self) -> None:
         super()._setup_model()
         policy: Any = self.policy
+        if self.occupancy_penalty > 0.0:
+            self._penalise_occupied_moves(policy.critic)
         if not policy.share_features_extractor:
             return
         shared = {id(p) for p in policy.actor.features_extractor.parameters()}
@@ -70,6 +81,20 @@ class DDPGTwoRates(DDPG):
                     online.append(p)
                     target.append(q)
         self._soft_pairs = (online, target)
+
+    def _penalise_occupied_moves(self, critic: Any) -> None:
+        """The actor loss reads ``critic.q1_forward`` (SB3's TD3, and nothing else does): from here on it
+        returns the critic's value minus the occupancy penalty."""
+        q1 = type(critic).q1_forward.__get__(critic)
+        scale, channel = self.occupancy_penalty, self.occupancy_channel
+
+        def penalised(observations, actions):
+            share = occupied_share(observations["map"], actions, channel)
+            if hasattr(self, "_logger"):  # set by learn(); a loaded model may be queried before
+                self.logger.record("train/occupied_share", float(share.detach().mean()))
+            return q1(observations, actions) - scale * share.unsqueeze(1)
+
+        critic.q1_forward = penalised
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         policy: Any = self.policy
@@ -204,6 +229,8 @@ def hyperparameters(preset: dict[str, Any]) -> dict[str, Any]:
     goes to the optimizer instead (``policy_kwargs``)."""
     hyper = dict(preset["hyperparameters"])
     hyper.pop("weight_decay", None)
+    if hyper.get("occupancy_penalty", 0.0) > 0.0:
+        hyper["occupancy_channel"] = list(preset.get("map_channels", ["occupancy"])).index("occupancy")
     for key in ("buffer_size", *COUNTS):
         if key in hyper:
             hyper[key] = int(hyper[key])

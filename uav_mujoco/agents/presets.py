@@ -166,9 +166,34 @@ def validate(preset: dict[str, Any]) -> None:
     delay = hyper.get("policy_delay", 1)
     if delay != int(delay) or delay < 1:
         raise ConfigError(f"hyperparameters.policy_delay={delay!r} is invalid: must be an integer >= 1")
-    for key in ("target_policy_noise", "target_noise_clip"):
+    for key in ("target_policy_noise", "target_noise_clip", "occupancy_penalty"):
         if not 0 <= hyper.get(key, 0.0) < float("inf"):
             raise ConfigError(f"hyperparameters.{key}={hyper[key]!r} is invalid: must be a finite number >= 0")
+    _validate_occupancy_penalty(preset, tuple(channels))
+
+
+def _validate_occupancy_penalty(preset: dict[str, Any], channels: tuple[str, ...]) -> None:
+    """``hyperparameters.occupancy_penalty`` (DDPG; ``occupancy_penalty.py``): reads the move's target
+    voxels from the map, so it needs the occupancy channel and waypoints counted from the voxel centre."""
+    scale = preset["hyperparameters"].get("occupancy_penalty", 0.0)
+    if scale == 0.0:
+        return
+    if "occupancy" not in channels:
+        raise ConfigError(
+            f"hyperparameters.occupancy_penalty={scale} needs the 'occupancy' map channel; "
+            f"map_channels={list(channels)}"
+        )
+    origin = preset.get(ENV_TABLE, {}).get("waypoint_origin", "position")
+    if preset["action_mode"] != "waypoint" or origin != "voxel":
+        raise ConfigError(
+            f"hyperparameters.occupancy_penalty={scale} needs moves to known voxels: action_mode 'waypoint' with "
+            f"env.waypoint_origin='voxel' (got action_mode={preset['action_mode']!r}, waypoint_origin={origin!r})"
+        )
+    if preset.get("policy", {}).get("share_extractor", False):
+        raise ConfigError(
+            f"hyperparameters.occupancy_penalty={scale} is invalid with policy.share_extractor = true "
+            "(that actor loss does not read the penalised critic); set one of them off"
+        )
 
 
 def _validate_collision_replay(preset: dict[str, Any], channels: tuple[str, ...]) -> None:

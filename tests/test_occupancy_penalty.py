@@ -1,0 +1,91 @@
+import pytest
+
+torch = pytest.importorskip("torch")
+pytest.importorskip("stable_baselines3")
+
+from uav_mujoco.agents.occupancy_penalty import occupied_share  # noqa: E402
+from uav_mujoco.agents.presets import load_preset, merge  # noqa: E402
+from uav_mujoco.errors import ConfigError  # noqa: E402
+
+C = 7  # centre index of a 15^3 map
+
+
+def one_wall(offset, channels=1, channel=0):
+    maps = torch.zeros(1, channels, 15, 15, 15, dtype=torch.uint8)
+    maps[0, channel, C + offset[0], C + offset[1], C + offset[2]] = 1
+    return maps
+
+
+def test_occupied_share_weighs_the_moves_an_action_rounds_toward():
+    maps = one_wall((1, 1, -1))
+    share = lambda u: float(occupied_share(maps, torch.tensor([u], dtype=torch.float32), 0)[0])  # noqa: E731
+    assert share([1.0, 1.0, -1.0]) == pytest.approx(1.0)  # straight into the occupied corner
+    assert share([1.0, 1.0, 0.0]) == 0.0 and share([0.0, 0.0, 0.0]) == 0.0 and share([-1.0, -1.0, 1.0]) == 0.0
+    assert share([0.5, 0.5, -0.5]) == pytest.approx(0.125)  # trilinear: 0.5 on the corner per axis
+    # the UAV's own voxel never counts, and another channel is not read
+    assert float(occupied_share(one_wall((0, 0, 0)), torch.zeros(1, 3), 0)[0]) == 0.0
+    assert float(occupied_share(one_wall((1, 1, -1), channels=2, channel=1), torch.tensor([[1.0, 1.0, -1.0]]), 0)) == 0
+    # its gradient points into the wall, so the actor loss pushes the action off it
+    u = torch.tensor([[0.9, 0.9, -0.9]], requires_grad=True)
+    occupied_share(maps, u, 0).sum().backward()
+    assert u.grad[0, 0] > 0 and u.grad[0, 1] > 0 and u.grad[0, 2] < 0
+
+
+def penalised_preset(scale=30.0, **changes):
+    recipe = {
+        "action_mode": "waypoint",
+        "map_channels": ["visited", "occupancy"],
+        "env": {"waypoint_origin": "voxel", "waypoint_snap": True},
+        "hyperparameters": {"occupancy_penalty": scale, "learning_starts": 50, "batch_size": 32, "train_freq": 25},
+    }
+    return merge(merge(load_preset("ddpg", "tuned"), recipe), changes)
+
+
+def test_ddpg_actor_reads_the_critic_minus_the_penalty_and_keeps_it_after_loading(tmp_path):
+    from uav_mujoco.agents.factory import DDPGTwoRates, build_model, make_vec_env
+
+    preset = penalised_preset(hyperparameters={"buffer_size": 2000})
+    venv = make_vec_env("perm2", preset, 0)
+    model = build_model(preset, venv, 0)
+    assert model.occupancy_channel == 1  # 'occupancy' is the second channel here
+    model.learn(total_timesteps=120)
+    batch = model.replay_buffer.sample(32)
+    actions = torch.rand(32, 3) * 2 - 1
+    critic = model.critic
+    with torch.no_grad():
+        plain = type(critic).q1_forward(critic, batch.observations, actions)
+        share = occupied_share(batch.observations["map"], actions, 1).unsqueeze(1)
+        assert torch.allclose(critic.q1_forward(batch.observations, actions), plain - 30.0 * share)
+    assert share.max() > 0  # perm 2's walls do reach some of these moves
+        # the critic's own loss reads its forward, which stays the plain value
+        assert torch.allclose(critic(batch.observations, actions)[0], plain)
+    model.save(tmp_path / "m")
+    loaded = DDPGTwoRates.load(tmp_path / "m", env=venv)
+    assert loaded.occupancy_penalty == 30.0 and loaded.occupancy_channel == 1
+    with torch.no_grad():
+        again = loaded.critic.q1_forward(batch.observations, actions)
+        assert torch.allclose(
+            again, type(loaded.critic).q1_forward(loaded.critic, batch.observations, actions) - 30.0 * share
+        )
+    venv.close()
+
+
+@pytest.mark.parametrize(
+    "changes, message",
+    [
+        ({"hyperparameters": {"occupancy_penalty": -1.0}}, "hyperparameters.occupancy_penalty=-1.0 is invalid"),
+        ({"action_mode": "continuous"}, "needs moves to known voxels: action_mode 'waypoint' with"),
+        ({"env": {"waypoint_origin": "position", "waypoint_snap": False}}, "waypoint_origin='position'"),
+        ({"map_channels": ["visited"]}, "needs the 'occupancy' map channel; map_channels=['visited']"),
+        ({"policy": {"share_extractor": True}}, "invalid with policy.share_extractor = true"),
+    ],
+)
+def test_occupancy_penalty_is_refused_where_it_cannot_read_the_moves_target(changes, message):
+    with pytest.raises(ConfigError, match=message.replace("[", r"\[").replace("]", r"\]").replace("(", r"\(")):
+        penalised_preset(**changes)
+
+
+def test_dqn_and_ppo_presets_have_no_occupancy_penalty():
+    for algorithm in ("ppo", "dqn"):
+        with pytest.raises(ConfigError, match="override hyperparameters key 'occupancy_penalty' is invalid"):
+            merge(load_preset(algorithm), {"hyperparameters": {"occupancy_penalty": 1.0}})

@@ -1,0 +1,34 @@
+"""A known-rule term in DDPG's actor loss: the share of its move aimed at voxels its map marks occupied.
+
+Not in the paper. Measured on the committed DDPG policy (unseen seeds 5,000,000 + i, moves snapped to
+voxel centres): 8 of its 12 perm-2 static collisions and 16 of 18 in perm 6 were moves whose target voxel
+its own map marked occupied, though the 27 voxels around the UAV reach its heads as raw bits. The actor
+learns only through the critic's gradient, and a critic that has seen few collisions is smooth where the
+true value drops off a cliff.
+
+In the waypoint mode with the voxel origin, a saturated action component moves one voxel along its axis;
+``occupied_share`` spreads an action u over the 27 neighbour moves with trilinear weights (per axis
+max(0, -u), 1 - |u|, max(0, u) for the moves -1, 0, +1; weight 1 on the lattice point a snapped move
+rounds to when u lies on it) and sums the weights of the occupied ones. ``DDPGTwoRates`` subtracts
+``occupancy_penalty`` times it from the critic's value in the actor loss only, so the critic still learns
+the environment's returns and the actor is pushed, with a direct gradient, off moves into walls.
+"""
+
+from __future__ import annotations
+
+import torch as th
+
+from .collision_replay import occupied_neighbours
+
+
+def axis_weights(u: th.Tensor) -> th.Tensor:
+    """(B, 3, 3): for each of an action's three components, its weights on the moves -1, 0, +1."""
+    return th.stack([th.relu(-u), 1.0 - u.abs(), th.relu(u)], dim=-1)
+
+
+def occupied_share(maps: th.Tensor, actions: th.Tensor, channel: int) -> th.Tensor:
+    """(B,) in [0, 1]: trilinear weight of ``actions`` (B, 3) in [-1, 1] on occupied neighbour voxels of
+    ``maps`` (B, C, n, n, n), channel ``channel`` (the UAV's own voxel never counts)."""
+    occupied = occupied_neighbours(maps, channel).reshape(-1, 3, 3, 3).to(actions.dtype)
+    w = axis_weights(actions.clamp(-1.0, 1.0))
+    return th.einsum("bi,bj,bk,bijk->b", w[:, 0], w[:, 1], w[:, 2], occupied)
