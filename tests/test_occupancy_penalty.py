@@ -56,9 +56,9 @@ def test_ddpg_actor_reads_the_critic_minus_the_penalty_and_keeps_it_after_loadin
         plain = type(critic).q1_forward(critic, batch.observations, actions)
         share = occupied_share(batch.observations["map"], actions, 1).unsqueeze(1)
         assert torch.allclose(critic.q1_forward(batch.observations, actions), plain - 30.0 * share)
-    assert share.max() > 0  # perm 2's walls do reach some of these moves
         # the critic's own loss reads its forward, which stays the plain value
         assert torch.allclose(critic(batch.observations, actions)[0], plain)
+    assert share.max() > 0  # perm 2's walls do reach some of these moves
     model.save(tmp_path / "m")
     loaded = DDPGTwoRates.load(tmp_path / "m", env=venv)
     assert loaded.occupancy_penalty == 30.0 and loaded.occupancy_channel == 1
