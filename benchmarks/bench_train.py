@@ -128,6 +128,10 @@ def main() -> None:
                     td3 = {"policy_delay": 2, "target_policy_noise": 0.2, "target_noise_clip": 0.5}
                     options.append(({"hyperparameters": td3}, " + TD3 policy_delay 2"))
                 for changes, label in options:
+                    refusal = refused(algorithm, variant, combined(base, changes))
+                    if refusal:  # e.g. share_extractor with an occupancy penalty from --set
+                        print(f"{algorithm} {variant}{label}: skipped, {refusal}", flush=True)
+                        continue
                     for permutation in args.permutations.split(","):
                         steps = int(STEPS[algorithm] * args.scale)
                         spec = dict(algorithm=algorithm, variant=variant, permutation=permutation, steps=steps)
@@ -138,6 +142,18 @@ def main() -> None:
         rows.update(contention(int(STEPS["dqn"] * args.scale), args.settings))
     results = {k: round(v, 1) for k, v in rows.items()}
     print(json.dumps({"benchmark": "train", "unit": "env steps/s", "sets": args.set, "results": results}))
+
+
+def refused(algorithm: str, variant: str, changes: dict) -> str:
+    """Why the preset with ``changes`` is invalid ('' when it is valid)."""
+    from uav_mujoco.agents.presets import load_preset, merge
+    from uav_mujoco.errors import ConfigError
+
+    try:
+        merge(load_preset(algorithm, variant), changes)
+    except ConfigError as error:
+        return str(error)
+    return ""
 
 
 def combined(*changes: dict) -> dict:
