@@ -230,11 +230,16 @@ def hyperparameters(preset: dict[str, Any]) -> dict[str, Any]:
     hyper = dict(preset["hyperparameters"])
     hyper.pop("weight_decay", None)
     if hyper.get("occupancy_penalty", 0.0) > 0.0:
-        hyper["occupancy_channel"] = list(preset.get("map_channels", ["occupancy"])).index("occupancy")
+        hyper["occupancy_channel"] = occupancy_channel(preset)
     for key in ("buffer_size", *COUNTS):
         if key in hyper:
             hyper[key] = int(hyper[key])
     return hyper
+
+
+def occupancy_channel(preset: dict[str, Any]) -> int:
+    """Index of the 'occupancy' channel in the preset's map (validate() has checked it is there where used)."""
+    return list(preset.get("map_channels", ["occupancy"])).index("occupancy")
 
 
 def replay_settings(preset: dict[str, Any]) -> dict[str, Any]:
@@ -249,7 +254,7 @@ def replay_settings(preset: dict[str, Any]) -> dict[str, Any]:
     reward = preset_reward(preset)
     kwargs.update(
         share=share,
-        occupancy_channel=list(preset.get("map_channels", ["occupancy"])).index("occupancy"),
+        occupancy_channel=occupancy_channel(preset),
         collision_reward=reward.collision,
         time_reward=reward.time,
         step_reward=reward.step,
