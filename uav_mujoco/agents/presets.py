@@ -178,17 +178,7 @@ def _validate_occupancy_penalty(preset: dict[str, Any], channels: tuple[str, ...
     scale = preset["hyperparameters"].get("occupancy_penalty", 0.0)
     if scale == 0.0:
         return
-    if "occupancy" not in channels:
-        raise ConfigError(
-            f"hyperparameters.occupancy_penalty={scale} needs the 'occupancy' map channel; "
-            f"map_channels={list(channels)}"
-        )
-    origin = preset.get(ENV_TABLE, {}).get("waypoint_origin", "position")
-    if preset["action_mode"] != "waypoint" or origin != "voxel":
-        raise ConfigError(
-            f"hyperparameters.occupancy_penalty={scale} needs moves to known voxels: action_mode 'waypoint' with "
-            f"env.waypoint_origin='voxel' (got action_mode={preset['action_mode']!r}, waypoint_origin={origin!r})"
-        )
+    _require_known_voxels(f"hyperparameters.occupancy_penalty={scale}", preset, channels, discrete=False)
     if preset.get("policy", {}).get("share_extractor", False):
         raise ConfigError(
             f"hyperparameters.occupancy_penalty={scale} is invalid with policy.share_extractor = true "
@@ -206,16 +196,24 @@ def _validate_collision_replay(preset: dict[str, Any], channels: tuple[str, ...]
         return
     if preset["algorithm"] == "ppo":
         raise ConfigError("collision_replay is invalid for ppo: it has no replay buffer (dqn, ddpg only)")
-    if "occupancy" not in channels:
-        raise ConfigError(f"collision_replay={share} needs the 'occupancy' map channel; map_channels={list(channels)}")
-    origin = preset.get(ENV_TABLE, {}).get("waypoint_origin", "position")
-    if preset["action_mode"] != "discrete" and (preset["action_mode"] != "waypoint" or origin != "voxel"):
-        raise ConfigError(
-            f"collision_replay={share} needs moves to known voxels: action_mode 'discrete', or 'waypoint' with "
-            f"env.waypoint_origin='voxel' (got action_mode={preset['action_mode']!r}, waypoint_origin={origin!r})"
-        )
+    _require_known_voxels(f"collision_replay={share}", preset, channels, discrete=True)
     if preset.get("vec_normalize"):
         raise ConfigError(f"collision_replay={share} is invalid with vec_normalize = true (rewards are raw)")
+
+
+def _require_known_voxels(option: str, preset: dict[str, Any], channels: tuple[str, ...], discrete: bool) -> None:
+    """An option that reads a move's target voxel from the map: it needs the occupancy channel, and moves
+    that end in known voxels (waypoints from the voxel centre, or discrete moves where ``discrete``)."""
+    if "occupancy" not in channels:
+        raise ConfigError(f"{option} needs the 'occupancy' map channel; map_channels={list(channels)}")
+    mode, origin = preset["action_mode"], preset.get(ENV_TABLE, {}).get("waypoint_origin", "position")
+    if (discrete and mode == "discrete") or (mode == "waypoint" and origin == "voxel"):
+        return
+    modes = "'discrete', or 'waypoint'" if discrete else "'waypoint'"
+    raise ConfigError(
+        f"{option} needs moves to known voxels: action_mode {modes} with env.waypoint_origin='voxel' "
+        f"(got action_mode={mode!r}, waypoint_origin={origin!r})"
+    )
 
 
 def preset_reward(preset: dict[str, Any]):
