@@ -25,6 +25,7 @@ chooses between (``uav_mujoco/agents/threads.py``).
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import os
 import subprocess
@@ -111,11 +112,11 @@ def main() -> None:
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="preset change (repeatable)")
     p.add_argument("--one", help=argparse.SUPPRESS)
     args = p.parse_args()
-    changes_of = preset_changes(p, args)
     if args.one:
         spec = json.loads(args.one)
         print(measure(spec["algorithm"], spec["variant"], spec["permutation"], spec["steps"], spec["changes"]))
         return
+    changes_of = preset_changes(p, args)
     env: dict = {"OMP_WAIT_POLICY": None, "GOMP_SPINCOUNT": None}
     rows: dict[str, float] = {}
     if not args.contention_only:
@@ -161,7 +162,7 @@ def combined(*changes: dict) -> dict:
 
     out: dict = {}
     for change in changes:
-        deep_update(out, json.loads(json.dumps(change)))  # copies: deep_update keeps references
+        deep_update(out, copy.deepcopy(change))  # deep_update keeps references to the tables it adds
     return out
 
 
