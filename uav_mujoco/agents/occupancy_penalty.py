@@ -1,10 +1,10 @@
 """A known-rule term in DDPG's actor loss: the share of its move aimed at voxels its map marks occupied.
 
-Not in the paper. Measured on the committed DDPG policy (unseen seeds 5,000,000 + i, moves snapped to
-voxel centres): 8 of its 12 perm-2 static collisions and 16 of 18 in perm 6 were moves whose target voxel
-its own map marked occupied, though the 27 voxels around the UAV reach its heads as raw bits. The actor
-learns only through the critic's gradient, and a critic that has seen few collisions is smooth where the
-true value drops off a cliff.
+Not in the paper. Measured on the DDPG policy trained without it (the `revisited`-channel recipe's seed 0,
+unseen seeds 5,000,000 + i, moves snapped to voxel centres): 8 of its 12 perm-2 static collisions and 16
+of 18 in perm 6 were moves whose target voxel its own map marked occupied, though the 27 voxels around
+the UAV reach its heads as raw bits. The actor learns only through the critic's gradient, and a critic
+that has seen few collisions is smooth where the true value drops off a cliff.
 
 In the waypoint mode with the voxel origin, a saturated action component moves one voxel along its axis;
 ``occupied_share`` spreads an action u over the 27 neighbour moves with trilinear weights (per axis
