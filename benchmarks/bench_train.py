@@ -168,19 +168,21 @@ def combined(*changes: dict) -> dict:
 
 def preset_changes(p: argparse.ArgumentParser, args: argparse.Namespace) -> dict[str, dict]:
     """Each algorithm's ``--set`` changes, checked against every measured preset before anything runs."""
-    from uav_mujoco.agents.presets import ALGORITHMS, load_preset, merge, split_assignments
+    from uav_mujoco.agents.presets import ALGORITHMS, split_assignments
     from uav_mujoco.errors import ConfigError
 
     try:
         changes_all, by_algorithm = split_assignments(args.set)
-        changes = {a: combined(changes_all, by_algorithm[a]) for a in ALGORITHMS}
-        for algorithm in args.algorithms.split(","):
-            if algorithm not in ALGORITHMS:
-                p.error(f"--algorithms {algorithm!r} is invalid: choose from {', '.join(ALGORITHMS)}")
-            for variant in args.variants.split(","):
-                merge(load_preset(algorithm, variant), changes[algorithm])
     except ConfigError as error:
         p.error(str(error))
+    changes = {a: combined(changes_all, by_algorithm[a]) for a in ALGORITHMS}
+    for algorithm in args.algorithms.split(","):
+        if algorithm not in ALGORITHMS:
+            p.error(f"--algorithms {algorithm!r} is invalid: choose from {', '.join(ALGORITHMS)}")
+        for variant in args.variants.split(","):
+            refusal = refused(algorithm, variant, changes[algorithm])
+            if refusal:
+                p.error(refusal)
     return changes
 
 
