@@ -2,7 +2,8 @@
 
     python benchmarks/bench_extractor.py
 
-The chosen design is the first row; the others are the alternatives measured to choose it.
+The chosen design is the first row; the second is its option ``[policy] conv2_padding = 0``, the others
+are the alternatives measured to choose it.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from uav_mujoco.agents.allocator import tune_malloc
 C, R = nn.Conv3d, nn.ReLU
 CANDIDATES = {
     "patch k3 s3 16 -> k3 s2 32 (default)": [C(1, 16, 3, 3, 0), R(), C(16, 32, 3, 2, 1), R()],
+    "patch k3 s3 16 -> k3 s2 32 unpadded (conv2_padding = 0)": [C(1, 16, 3, 3, 0), R(), C(16, 32, 3, 2, 0), R()],
     "k3 s2 8 -> k3 s2 16": [C(1, 8, 3, 2, 1), R(), C(8, 16, 3, 2, 1), R()],
     "k3 s1 16 -> k3 s2 32 -> k3 s2 32 (naive)": [
         C(1, 16, 3, 1, 1),

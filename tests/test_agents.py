@@ -82,6 +82,36 @@ def test_extractor_takes_velocity_and_offset_when_observed():
     assert first.shape[1] == 13 and first.grad[:, 7:].abs().sum() > 0  # the 6 extra inputs get gradients
 
 
+def test_unpadded_second_layer_is_cheaper_and_still_sees_every_corner_of_the_map(tmp_path):
+    from uav_mujoco.agents.factory import build_model, make_vec_env
+
+    torch.manual_seed(0)
+    env = UavNavEnv(permutation="perm2")
+    space = env.observation_space
+    padded, unpadded = VoxelExtractor(space), VoxelExtractor(space, neighbours=False, conv2_padding=0)
+    assert padded.map_net[5].in_features == 32 * 27 and unpadded.map_net[5].in_features == 32 * 8
+    assert unpadded.features_dim == padded.features_dim - 27  # the same map and goal features, no raw bits
+    empty = {"map": torch.zeros((1, *space["map"].shape), dtype=torch.uint8), "goal": torch.ones((1, 3))}
+    base = unpadded(empty)
+    for corner in [(0, 0, 0), (14, 0, 14), (14, 14, 14), (7, 7, 7)]:
+        marked = {"map": empty["map"].clone(), "goal": empty["goal"]}
+        marked["map"][0, 0][corner] = 1
+        assert not torch.equal(unpadded(marked), base), corner  # seen through a 5 -> 2 window
+
+    preset = merge(load_preset("dqn", "tuned"), {"policy": {"conv2_padding": 0}})
+    venv = make_vec_env("perm1", preset, seed=0)
+    model = build_model(preset, venv, 0)
+    assert model.q_net.features_extractor.map_net[2].padding == (0, 0, 0)
+    model.save(tmp_path / "unpadded")
+    loaded = ALGORITHM_CLASSES["dqn"].load(tmp_path / "unpadded", device="cpu")
+    assert loaded.q_net_target.features_extractor.map_net[5].in_features == 32 * 8
+    default = build_model(load_preset("dqn", "tuned"), venv, 0)
+    assert "features_extractor_kwargs" not in default.policy_kwargs  # the committed policies' settings
+    with pytest.raises(ConfigError, match="policy.conv2_padding=2 is invalid: must be 0 or 1"):
+        merge(load_preset("dqn"), {"policy": {"conv2_padding": 2}})
+    venv.close()
+
+
 def _run(tmp_path: Path, algorithm: str, *extra: str, video: bool = False) -> subprocess.CompletedProcess:
     cmd = [
         sys.executable,
@@ -316,6 +346,21 @@ def test_train_benchmark_refuses_a_bad_set_before_measuring():
     )
     assert out.returncode == 2
     assert "action_mode='bogus' does not fit ddpg: it takes 'continuous' or 'waypoint'" in out.stderr
+
+
+@pytest.mark.parametrize(
+    "argv,message",
+    [
+        (["--algorithm", "ppo"], "--algorithm 'ppo' is invalid: choose from dqn, ddpg"),
+        (["--change", "policy.conv2_padding=3"], "policy.conv2_padding=3 is invalid: must be 0 or 1"),
+        (["--rounds", "0"], "--rounds=0 is invalid: must be an integer >= 1"),
+    ],
+)
+def test_update_benchmark_refuses_bad_input_before_building_models(argv, message):
+    bench = ROOT / "benchmarks" / "bench_update.py"
+    out = subprocess.run([sys.executable, str(bench), *argv], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2
+    assert message in out.stderr
 
 
 def test_reward_scales_replace_table_one_scales_in_the_env_and_the_saved_settings():

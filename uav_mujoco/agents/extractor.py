@@ -2,12 +2,17 @@
 
 The voxel map (C, n, n, n) goes through a 3x3x3 "patch" convolution with stride 3 (15 -> 5 voxels per
 side: each 1.5 m block of the map becomes 16 learned features), a 3x3x3 stride-2 convolution (5 -> 3,
-32 channels) and a linear layer; the goal vector g through a two-layer MLP fed with g / ``goal_scale``,
+32 channels, zero-padded) and a linear layer; the goal vector g through a two-layer MLP fed with g / ``goal_scale``,
 its direction g / |g| and its length |g| / ``goal_scale``; the two are concatenated. On a CPU the cost of
 an update is set by the voxels times the channels of the first layers, so the first layer does not
 overlap its windows: a forward and backward pass over a 1024-sample batch took 36-41 ms here, against
 88-153 ms for two stride-2 padded layers (8 and 16 channels) and several times more for a stride-1 first
 layer (benchmarks/bench_extractor.py).
+
+``conv2_padding=0`` (preset ``[policy] conv2_padding = 0``; not the default, which the committed policies
+use) drops the second layer's zero padding: 5 -> 2 per side, windows over blocks 0-2 and 2-4, which still
+cover the whole map. The layer then computes 8 positions instead of 27 and the linear layer reads 256
+features instead of 864: a cheaper update for the same inputs.
 
 The patch convolution folds the UAV's whole neighbourhood into one patch, which hides what matters most
 for not flying into a wall, so the 27 voxels around the UAV (the centre 3x3x3 block, every channel) also
@@ -46,6 +51,7 @@ class VoxelExtractor(BaseFeaturesExtractor):
         goal_features: int = 64,
         goal_scale: float = 5.0,
         neighbours: bool = True,
+        conv2_padding: int = 1,
     ):
         map_space = observation_space["map"]
         assert isinstance(map_space, gym.spaces.Box)
@@ -55,11 +61,11 @@ class VoxelExtractor(BaseFeaturesExtractor):
         self.neighbours = neighbours
         self._centre = n // 2
         c1, c2 = channels
-        side = _conv_out(_conv_out(n, patch, patch, 0), 3, 2, 1)
+        side = _conv_out(_conv_out(n, patch, patch, 0), 3, 2, conv2_padding)
         self.map_net = nn.Sequential(
             nn.Conv3d(in_channels, c1, kernel_size=patch, stride=patch),
             nn.ReLU(),
-            nn.Conv3d(c1, c2, kernel_size=3, stride=2, padding=1),
+            nn.Conv3d(c1, c2, kernel_size=3, stride=2, padding=conv2_padding),
             nn.ReLU(),
             nn.Flatten(),
             nn.Linear(c2 * side**3, map_features),

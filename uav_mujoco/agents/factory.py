@@ -195,6 +195,8 @@ def policy_kwargs(preset: dict[str, Any]) -> dict[str, Any]:
         kwargs["n_critics"] = int(policy["n_critics"])
     if policy.get("share_extractor"):
         kwargs["share_features_extractor"] = True
+    if policy.get("conv2_padding", 1) != 1:  # the default extractor's models keep SB3's default kwargs
+        kwargs["features_extractor_kwargs"] = {"conv2_padding": int(policy["conv2_padding"])}
     kwargs["optimizer_kwargs"] = optimizer_kwargs(preset)
     return kwargs
 

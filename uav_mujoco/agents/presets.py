@@ -157,6 +157,9 @@ def validate(preset: dict[str, Any]) -> None:
     share = preset.get("policy", {}).get("share_extractor", False)
     if not isinstance(share, bool):
         raise ConfigError(f"policy.share_extractor={share!r} is invalid: must be true or false")
+    padding = preset.get("policy", {}).get("conv2_padding", 1)
+    if isinstance(padding, bool) or padding not in (0, 1):
+        raise ConfigError(f"policy.conv2_padding={padding!r} is invalid: must be 0 or 1 (1: the default extractor)")
     _validate_collision_replay(preset, tuple(channels))
     hyper = preset["hyperparameters"]
     for key, value in hyper.items():

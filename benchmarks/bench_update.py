@@ -1,0 +1,90 @@
+"""Gradient-step time of an off-policy preset against the same preset with changes, in one process.
+
+    python benchmarks/bench_update.py --algorithm dqn --change policy.conv2_padding=0
+    python benchmarks/bench_update.py --algorithm ddpg --permutation perm6 --change hyperparameters.policy_delay=2
+
+One model of each (A: the preset with the ``--set`` changes, B: A with the ``--change`` ones) fills its
+replay buffer with a short ``learn()`` (``learning_starts`` + 100 env steps), then every round times
+``--steps`` gradient steps of A and of B in turn (``model.train(1, batch_size)``). Drift of a shared
+machine hits both alike, so the figure to read is the median of the per-round ratios A / B; the medians
+of each are printed beside it. DQN and DDPG only (PPO's update is a whole rollout's epochs).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+
+from common import report
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--algorithm", default="dqn", help="dqn or ddpg")
+    p.add_argument("--variant", default="tuned", help="paper or tuned")
+    p.add_argument("--permutation", default="perm6")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="change of A and B (repeatable)")
+    p.add_argument("--change", action="append", default=[], metavar="KEY=VALUE", help="change of B only (repeatable)")
+    p.add_argument("--rounds", type=int, default=10)
+    p.add_argument("--steps", type=int, default=8, help="gradient steps of each model per round")
+    p.add_argument("--threads", type=int, default=2, help="torch threads")
+    args = p.parse_args()
+    presets = checked_presets(p, args)
+
+    import torch
+
+    from uav_mujoco.agents.allocator import tune_malloc
+    from uav_mujoco.agents.factory import build_model, make_vec_env
+
+    tune_malloc()
+    torch.set_num_threads(args.threads)
+    models = {}
+    for name, preset in presets.items():
+        venv = make_vec_env(args.permutation, preset, seed=0)
+        model = build_model(preset, venv, seed=0)
+        model.learn(total_timesteps=int(preset["hyperparameters"].get("learning_starts", 1000)) + 100)
+        models[name] = (model, int(preset["hyperparameters"]["batch_size"]))
+    times: dict[str, list[float]] = {name: [] for name in models}
+    for _ in range(args.rounds):
+        for name, (model, batch) in models.items():
+            start = time.perf_counter()
+            for _ in range(args.steps):
+                model.train(1, batch)
+            times[name].append(1000.0 * (time.perf_counter() - start) / args.steps)
+    ratios = [a / b for a, b in zip(times["A"], times["B"])]
+    rows = {
+        "A ms per gradient step": statistics.median(times["A"]),
+        "B ms per gradient step": statistics.median(times["B"]),
+        "A / B (median of the rounds' ratios)": statistics.median(ratios),
+    }
+    spec = {"algorithm": args.algorithm, "permutation": args.permutation, "set": args.set, "change": args.change}
+    print(json.dumps(spec))
+    report(f"gradient step, {args.algorithm} {args.variant} {args.permutation}, {args.threads} threads", rows, "")
+
+
+def checked_presets(p: argparse.ArgumentParser, args: argparse.Namespace) -> dict[str, dict]:
+    """A's and B's presets; a bad algorithm, key or value stops here, before any model is built."""
+    from uav_mujoco.agents.presets import load_preset, merge, parse_assignment
+    from uav_mujoco.errors import ConfigError
+
+    if args.algorithm not in ("dqn", "ddpg"):
+        p.error(f"--algorithm {args.algorithm!r} is invalid: choose from dqn, ddpg (off-policy updates)")
+    for flag in ("rounds", "steps", "threads"):
+        if getattr(args, flag) < 1:
+            p.error(f"--{flag}={getattr(args, flag)} is invalid: must be an integer >= 1")
+    try:
+        a = load_preset(args.algorithm, args.variant)
+        for assignment in args.set:
+            a = merge(a, parse_assignment(assignment))
+        b = a
+        for assignment in args.change:
+            b = merge(b, parse_assignment(assignment))
+    except ConfigError as error:
+        p.error(str(error))
+    return {"A": a, "B": b}
+
+
+if __name__ == "__main__":
+    main()
