@@ -61,7 +61,7 @@ def main() -> None:
     }
     spec = {"algorithm": args.algorithm, "permutation": args.permutation, "set": args.set, "change": args.change}
     print(json.dumps(spec))
-    report(f"gradient step, {args.algorithm} {args.variant} {args.permutation}, {args.threads} threads", rows, "")
+    report(f"gradient step, {args.algorithm} {args.variant} {args.permutation}, torch threads {args.threads}", rows, "")
 
 
 def checked_presets(p: argparse.ArgumentParser, args: argparse.Namespace) -> dict[str, dict]:
