@@ -11,11 +11,13 @@ algorithm's name changes that algorithm only), so a recipe's own settings can be
 
 Each figure is the steady rate: a warm-up ``learn()`` (a first PPO rollout and update, the off-policy
 ``learning_starts`` random steps and a first batch of updates) runs untimed, then a further ``learn()``
-of the same model is timed. Every measurement runs in a fresh process with torch at 2 threads and
-OpenMP's default wait policy (what ``training/run_curriculum.py --torch-threads auto`` uses on a quiet
-machine), the glibc malloc tuning of ``uav_mujoco.agents.allocator`` on. DDPG's tuned preset is
-measured as committed, with ``policy.share_extractor = true`` (one extractor trained by the critic,
-``DDPGTwoRates``) and with TD3's delayed actor (``hyperparameters.policy_delay = 2``, target noise 0.2).
+of the same model is timed; beside its rate each figure gives the shares of that time spent in the
+updates (``train()``) and in the vector env's ``step()`` (resets included). Every measurement runs in a
+fresh process with torch at 2 threads and OpenMP's default wait policy (what
+``training/run_curriculum.py --torch-threads auto`` uses on a quiet machine), the glibc malloc tuning of
+``uav_mujoco.agents.allocator`` on. DDPG's tuned preset is measured as committed, with
+``policy.share_extractor = true`` (one extractor trained by the critic, ``DDPGTwoRates``) and with TD3's
+delayed actor (``hyperparameters.policy_delay = 2``, target noise 0.2).
 
 The contention part times DQN (tuned, permutation 1) with and without another process keeping one core
 busy, at 2 threads under several OpenMP wait settings and at 1 thread: what ``--torch-threads auto``
@@ -36,7 +38,9 @@ STEPS = {"ppo": 4096, "dqn": 1500, "ddpg": 800}
 """Timed env steps per measurement (after the warm-up); PPO's are rounded to at least two whole rollouts."""
 
 
-def measure(algorithm: str, variant: str, permutation: str, steps: int, changes: dict) -> float:
+def measure(algorithm: str, variant: str, permutation: str, steps: int, changes: dict) -> dict[str, float]:
+    """The timed ``learn()``'s env steps/s, and the shares of its time spent in the updates (``train()``)
+    and in the vector env's ``step()`` (resets included); the rest is action selection and SB3's loop."""
     import torch
 
     from uav_mujoco.agents.allocator import tune_malloc
@@ -55,20 +59,38 @@ def measure(algorithm: str, variant: str, permutation: str, steps: int, changes:
     else:
         warmup = hyper.get("learning_starts", 1000) + 200
     model.learn(total_timesteps=warmup)
+    spent = {"update": 0.0, "env": 0.0}
+    timed(model, "train", spent, "update")
+    timed(model.get_env(), "step", spent, "env")  # the object SB3 steps (it may wrap venv)
     start, before = time.perf_counter(), model.num_timesteps
     model.learn(total_timesteps=steps, reset_num_timesteps=False)
-    rate = (model.num_timesteps - before) / (time.perf_counter() - start)
+    elapsed = time.perf_counter() - start
     venv.close()
-    return rate
+    shares = {f"{k}_share": v / elapsed for k, v in spent.items()}
+    return {"rate": (model.num_timesteps - before) / elapsed, **shares}
 
 
-def run_one(spec: dict, env: dict | None = None) -> float:  # env values None are removed
+def timed(owner: object, method: str, spent: dict[str, float], key: str) -> None:
+    """Wrap ``owner.method`` (on the instance) so that its wall time adds up in ``spent[key]``."""
+    inner = getattr(owner, method)
+
+    def wrapper(*args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return inner(*args, **kwargs)
+        finally:
+            spent[key] += time.perf_counter() - start
+
+    setattr(owner, method, wrapper)
+
+
+def run_one(spec: dict, env: dict | None = None) -> dict[str, float]:  # env values None are removed
     """``measure`` in a fresh process (OpenMP reads its settings at start-up)."""
     command = [sys.executable, __file__, "--one", json.dumps(spec)]
     merged = {**os.environ, **(env or {})}
     merged = {k: v for k, v in merged.items() if v is not None}  # None: unset it
     out = subprocess.run(command, env=merged, capture_output=True, text=True, check=True)
-    return float(out.stdout.strip().splitlines()[-1])
+    return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def busy_process() -> subprocess.Popen:
@@ -92,7 +114,7 @@ def contention(steps: int, only: str | None = None) -> dict[str, float]:
         try:
             for name, env in settings.items():
                 key = f"dqn perm1, {'one core busy' if loaded else 'quiet'}: {name}"
-                rows[key] = run_one(spec, env)
+                rows[key] = run_one(spec, env)["rate"]
                 print(f"{key}: {rows[key]:.1f} env steps/s", flush=True)
         finally:
             if load is not None:
@@ -114,11 +136,13 @@ def main() -> None:
     args = p.parse_args()
     if args.one:
         spec = json.loads(args.one)
-        print(measure(spec["algorithm"], spec["variant"], spec["permutation"], spec["steps"], spec["changes"]))
+        keys = ("algorithm", "variant", "permutation", "steps", "changes")
+        print(json.dumps(measure(*(spec[k] for k in keys))))
         return
     changes_of = preset_changes(p, args)
     env: dict = {"OMP_WAIT_POLICY": None, "GOMP_SPINCOUNT": None}
     rows: dict[str, float] = {}
+    shares: dict[str, dict[str, float]] = {}
     if not args.contention_only:
         for algorithm in args.algorithms.split(","):
             for variant in args.variants.split(","):
@@ -137,12 +161,17 @@ def main() -> None:
                         steps = int(STEPS[algorithm] * args.scale)
                         spec = dict(algorithm=algorithm, variant=variant, permutation=permutation, steps=steps)
                         key = f"{algorithm} {variant}{label} {permutation}"
-                        rows[key] = run_one({**spec, "changes": combined(base, changes)}, env)
-                        print(f"{key}: {rows[key]:.1f} env steps/s", flush=True)
+                        measured = run_one({**spec, "changes": combined(base, changes)}, env)
+                        rows[key] = measured["rate"]
+                        shares[key] = {k: round(v, 3) for k, v in measured.items() if k != "rate"}
+                        update, stepping = 100 * measured["update_share"], 100 * measured["env_share"]
+                        split = f"updates {update:.0f} %, env {stepping:.0f} %"
+                        print(f"{key}: {rows[key]:.1f} env steps/s ({split})", flush=True)
     if not args.no_contention:
         rows.update(contention(int(STEPS["dqn"] * args.scale), args.settings))
     results = {k: round(v, 1) for k, v in rows.items()}
-    print(json.dumps({"benchmark": "train", "unit": "env steps/s", "sets": args.set, "results": results}))
+    summary = {"benchmark": "train", "unit": "env steps/s", "sets": args.set, "results": results, "time_shares": shares}
+    print(json.dumps(summary))
 
 
 def refused(algorithm: str, variant: str, changes: dict) -> str:
