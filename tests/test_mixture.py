@@ -4,6 +4,7 @@ saved model (``--init-from``)."""
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -16,6 +17,7 @@ from test_agents import TINY  # the small DQN settings every short training test
 from uav_mujoco.agents.curriculum import RunConfig
 from uav_mujoco.agents.evaluation import evaluate
 from uav_mujoco.agents.factory import ALGORITHM_CLASSES
+from uav_mujoco.agents.presets import load_preset, merge
 from uav_mujoco.baselines import make_baseline
 from uav_mujoco.errors import ConfigError
 from uav_mujoco.mixture import MixedPermutationEnv
@@ -172,3 +174,19 @@ def test_init_from_is_checked_where_it_enters(tmp_path):
     other = _curriculum(tmp_path, "b", "perm2", "--init-from", source, "--set", 'map_channels=["occupancy","visited"]')
     assert other.returncode == 2
     assert "does not fit this run's dqn envs (Observation spaces do not match" in other.stderr
+    # its weights keep their own network: a preset asking for another one is refused, not ignored
+    for change, message in (
+        ({"conv2_padding": 0}, "built with policy.conv2_padding=1, this run's preset asks policy.conv2_padding=0"),
+        (
+            {"net_arch": [64, 64]},
+            "built with policy.net_arch=[128, 128], this run's preset asks policy.net_arch=[64, 64]",
+        ),
+    ):
+        preset = merge(load_preset("dqn"), {"policy": change})
+        with pytest.raises(ConfigError, match=re.escape(message)):
+            RunConfig(algorithms=("dqn",), init_from=source, presets={"dqn": preset})
+    RunConfig(
+        algorithms=("dqn",),
+        init_from=source,
+        presets={"dqn": merge(load_preset("dqn"), {"policy": {"conv2_padding": 1}})},
+    )

@@ -33,7 +33,7 @@ from ..mixture import mixture_parts
 from . import threads
 from .evaluation import EVAL_SEED_BASE, evaluate, model_policy
 from .factory import ALGORITHM_CLASSES, build_model, freeze_extractor, load_to_continue, make_vec_env, preset_env
-from .loading import infer_algorithm, resolve_model_path, save_model, vecnormalize_path
+from .loading import infer_algorithm, resolve_model_path, save_model, saved_architecture, vecnormalize_path
 from .plots import plot_curves, plot_run
 from .presets import ALGORITHMS, load_preset, merge
 from .reporting import Reporter, stage_label, stage_line
@@ -106,6 +106,18 @@ class RunConfig:
                 f"init_from={self.init_from!r} is a {algorithm} model: it cannot start a "
                 f"{self.algorithms[0]} run (use --algo {algorithm})"
             )
+        # its weights keep their own network: a [policy] key that asks for another one would be ignored
+        policy = self.preset(algorithm).get("policy", {})
+        for key, saved in saved_architecture(resolve_model_path(source)).items():
+            wanted = policy.get(key, 1 if key == "conv2_padding" else saved)
+            if isinstance(saved, list):
+                wanted = list(wanted)
+            if wanted != saved:
+                raise ConfigError(
+                    f"init_from={self.init_from!r} was built with policy.{key}={saved!r}, this run's preset asks "
+                    f"policy.{key}={wanted!r}: its weights cannot take another network; set {algorithm}.policy.{key}="
+                    f"{saved!r} or start from new weights"
+                )
 
     def preset(self, algorithm: str) -> dict[str, Any]:
         return self.presets.get(algorithm) or load_preset(algorithm)

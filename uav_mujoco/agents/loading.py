@@ -11,6 +11,7 @@ import json
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
@@ -52,6 +53,18 @@ def infer_algorithm(path: str | Path) -> str:
         f"model={str(path)!r}: cannot tell its algorithm from policy module {module!r}; "
         f"pass the algorithm (one of {', '.join(ALGORITHM_CLASSES)})"
     )
+
+
+def saved_architecture(path: str | Path) -> dict[str, Any]:
+    """The network settings an SB3 zip was built with, as the presets' ``[policy]`` keys name them
+    (``net_arch``, ``conv2_padding``), read from its readable ``policy_kwargs`` without loading torch."""
+    with zipfile.ZipFile(path) as archive:
+        kwargs = json.loads(archive.read("data")).get("policy_kwargs", {})
+    extractor = kwargs.get("features_extractor_kwargs") or {}
+    architecture: dict[str, Any] = {"conv2_padding": int(extractor.get("conv2_padding", 1))}
+    if isinstance(kwargs.get("net_arch"), list):
+        architecture["net_arch"] = list(kwargs["net_arch"])
+    return architecture
 
 
 @dataclass
