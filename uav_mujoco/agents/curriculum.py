@@ -98,7 +98,8 @@ class RunConfig:
                 f"a model starts one algorithm's run; give one algorithm"
             )
         try:
-            algorithm = infer_algorithm(resolve_model_path(source))
+            path = resolve_model_path(source)
+            algorithm, architecture = infer_algorithm(path), saved_architecture(path)
         except ValueError as error:
             raise ConfigError(f"init_from: {error}") from None
         if algorithm != self.algorithms[0]:
@@ -108,7 +109,7 @@ class RunConfig:
             )
         # its weights keep their own network: a [policy] key that asks for another one would be ignored
         policy = self.preset(algorithm).get("policy", {})
-        for key, saved in saved_architecture(resolve_model_path(source)).items():
+        for key, saved in architecture.items():
             wanted = policy.get(key, 1 if key == "conv2_padding" else saved)
             if isinstance(saved, list):
                 wanted = list(wanted)

@@ -38,13 +38,18 @@ def save_model(model, path: str | Path, venv=None) -> None:
             venv.save(tmp)
 
 
-def infer_algorithm(path: str | Path) -> str:
-    """'ppo', 'dqn' or 'ddpg' from the policy class recorded in an SB3 zip."""
+def saved_data(path: str | Path) -> dict[str, Any]:
+    """The readable ``data`` record of an SB3 zip (its settings, without loading torch)."""
     try:
         with zipfile.ZipFile(path) as archive:
-            data = json.loads(archive.read("data"))
+            return json.loads(archive.read("data"))
     except (OSError, KeyError, zipfile.BadZipFile, json.JSONDecodeError) as error:
         raise ValueError(f"model={str(path)!r} is invalid: not a readable SB3 model zip ({error})") from None
+
+
+def infer_algorithm(path: str | Path) -> str:
+    """'ppo', 'dqn' or 'ddpg' from the policy class recorded in an SB3 zip."""
+    data = saved_data(path)
     module = str(data.get("policy_class", {}).get("__module__", ""))
     for marker, algorithm in (("dqn", "dqn"), ("td3", "ddpg"), ("common.policies", "ppo")):
         if marker in module:
@@ -58,8 +63,7 @@ def infer_algorithm(path: str | Path) -> str:
 def saved_architecture(path: str | Path) -> dict[str, Any]:
     """The network settings an SB3 zip was built with, as the presets' ``[policy]`` keys name them
     (``net_arch``, ``conv2_padding``), read from its readable ``policy_kwargs`` without loading torch."""
-    with zipfile.ZipFile(path) as archive:
-        kwargs = json.loads(archive.read("data")).get("policy_kwargs", {})
+    kwargs = saved_data(path).get("policy_kwargs", {})
     extractor = kwargs.get("features_extractor_kwargs") or {}
     architecture: dict[str, Any] = {"conv2_padding": int(extractor.get("conv2_padding", 1))}
     if isinstance(kwargs.get("net_arch"), list):
