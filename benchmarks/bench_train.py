@@ -17,7 +17,10 @@ fresh process with torch at 2 threads and OpenMP's default wait policy (what
 ``training/run_curriculum.py --torch-threads auto`` uses on a quiet machine), the glibc malloc tuning of
 ``uav_mujoco.agents.allocator`` on. DDPG's tuned preset is measured as committed, with
 ``policy.share_extractor = true`` (one extractor trained by the critic, ``DDPGTwoRates``) and with TD3's
-delayed actor (``hyperparameters.policy_delay = 2``, target noise 0.2).
+delayed actor (``hyperparameters.policy_delay = 2``, target noise 0.2). An off-policy preset's update
+schedule is the one its curriculum stage trains with: ``gradient_steps`` on permutation 1 (the first stage,
+new weights), ``gradient_steps_continued`` where the preset sets it on every other permutation (stages
+started from trained weights; ``uav_mujoco.agents.factory.stage_gradient_steps``).
 
 The contention part times DQN (tuned, permutation 1) with and without another process keeping one core
 busy, at 2 threads under several OpenMP wait settings and at 1 thread: what ``--torch-threads auto``
@@ -44,7 +47,7 @@ def measure(algorithm: str, variant: str, permutation: str, steps: int, changes:
     import torch
 
     from uav_mujoco.agents.allocator import tune_malloc
-    from uav_mujoco.agents.factory import build_model, make_vec_env
+    from uav_mujoco.agents.factory import build_model, make_vec_env, stage_gradient_steps
     from uav_mujoco.agents.presets import load_preset, merge
 
     tune_malloc()
@@ -52,6 +55,9 @@ def measure(algorithm: str, variant: str, permutation: str, steps: int, changes:
     preset = merge(load_preset(algorithm, variant), changes) if changes else load_preset(algorithm, variant)
     venv = make_vec_env(permutation, preset, seed=0)
     model = build_model(preset, venv, seed=0)
+    schedule = stage_gradient_steps(preset, continued=permutation != "perm1")
+    if schedule is not None:
+        model.gradient_steps = schedule
     hyper = preset["hyperparameters"]
     if algorithm == "ppo":  # whole rollouts, so that the timed part holds its updates
         warmup = hyper["n_steps"] * preset["n_envs"]

@@ -65,8 +65,10 @@ def main() -> None:
 
 
 def checked_presets(p: argparse.ArgumentParser, args: argparse.Namespace) -> dict[str, dict]:
-    """A's and B's presets; a bad algorithm, key or value stops here, before any model is built."""
-    from uav_mujoco.agents.presets import load_preset, merge, parse_assignment
+    """A's and B's presets; a bad algorithm, key or value stops here, before any model is built. Keys
+    read as ``run_curriculum.py --set`` reads them (``dqn.hyperparameters.batch_size=128`` or without the
+    prefix); a key for another algorithm than the measured one is refused."""
+    from uav_mujoco.agents.presets import load_preset, merge
     from uav_mujoco.errors import ConfigError
 
     if args.algorithm not in ("dqn", "ddpg"):
@@ -76,14 +78,29 @@ def checked_presets(p: argparse.ArgumentParser, args: argparse.Namespace) -> dic
             p.error(f"--{flag}={getattr(args, flag)} is invalid: must be an integer >= 1")
     try:
         a = load_preset(args.algorithm, args.variant)
-        for assignment in args.set:
-            a = merge(a, parse_assignment(assignment))
+        for change in own_changes(args.set, args.algorithm, "set"):
+            a = merge(a, change)
         b = a
-        for assignment in args.change:
-            b = merge(b, parse_assignment(assignment))
+        for change in own_changes(args.change, args.algorithm, "change"):
+            b = merge(b, change)
     except ConfigError as error:
         p.error(str(error))
     return {"A": a, "B": b}
+
+
+def own_changes(texts: list[str], algorithm: str, flag: str) -> list[dict]:
+    """The assignments as (shared changes, the measured algorithm's changes)."""
+    from uav_mujoco.agents.presets import split_assignments
+    from uav_mujoco.errors import ConfigError
+
+    shared, by_algorithm = split_assignments(texts)
+    others = [name for name, change in by_algorithm.items() if change and name != algorithm]
+    if others:
+        raise ConfigError(
+            f"--{flag} {others[0]}.{next(iter(by_algorithm[others[0]]))}... is invalid here: this run measures "
+            f"{algorithm} (--algorithm); drop the prefix or name {algorithm}"
+        )
+    return [shared, by_algorithm[algorithm]]
 
 
 if __name__ == "__main__":

@@ -325,6 +325,14 @@ def test_preset_overrides():
         merge(load_preset("ppo"), {"hyperparameters": {"gamma": "x"}})
 
 
+@pytest.mark.parametrize("value", [-1, 1.5])
+def test_a_bad_continued_schedule_is_refused_naming_the_field(value):
+    with pytest.raises(ConfigError, match=rf"hyperparameters.gradient_steps_continued={value} is invalid: must be an"):
+        merge(load_preset("ddpg", "tuned"), {"hyperparameters": {"gradient_steps_continued": value}})
+    with pytest.raises(ConfigError, match="key 'gradient_steps_continued' is invalid"):
+        merge(load_preset("ppo"), {"hyperparameters": {"gradient_steps_continued": 2}})
+
+
 def test_set_assignments_split_into_shared_and_per_algorithm_changes():
     from uav_mujoco.agents.presets import split_assignments
 
@@ -354,6 +362,8 @@ def test_train_benchmark_refuses_a_bad_set_before_measuring():
         (["--algorithm", "ppo"], "--algorithm 'ppo' is invalid: choose from dqn, ddpg"),
         (["--change", "policy.conv2_padding=3"], "policy.conv2_padding=3 is invalid: must be 0 or 1"),
         (["--rounds", "0"], "--rounds=0 is invalid: must be an integer >= 1"),
+        (["--change", "dqn.policy.conv2_padding=3"], "policy.conv2_padding=3 is invalid: must be 0 or 1"),
+        (["--set", "ddpg.policy.conv2_padding=0"], "--set ddpg.policy... is invalid here: this run measures dqn"),
     ],
 )
 def test_update_benchmark_refuses_bad_input_before_building_models(argv, message):

@@ -147,6 +147,7 @@ def test_a_mixture_stage_started_from_a_saved_model(tmp_path):
     # the stage started from the source's weights: its first checkpoint differs from them by training only
     start = ALGORITHM_CLASSES["dqn"].load(source, device="cpu").policy.state_dict()
     changed = ["--set", "dqn.hyperparameters.exploration_final_eps=0.33", "--set", "dqn.hyperparameters.gamma=0.9"]
+    changed += ["--set", "dqn.hyperparameters.gradient_steps_continued=2"]
     again = _curriculum(tmp_path, "c", "perm2", "--init-from", str(source), "--steps-per-stage", "20", *changed)
     assert again.returncode == 0, again.stderr[-3000:]
     # 20 more steps trained the online network (learning_starts=50 < 200); the target network copies it
@@ -158,6 +159,7 @@ def test_a_mixture_stage_started_from_a_saved_model(tmp_path):
     origin = ALGORITHM_CLASSES["dqn"].load(source, device="cpu")
     assert (origin.exploration_final_eps, origin.gamma) != (0.33, 0.9)
     assert (ended.exploration_final_eps, ended.gamma) == (0.33, 0.9)
+    assert (origin.gradient_steps, ended.gradient_steps) == (1, 2)  # trained weights: the continued schedule
     assert ended.exploration_schedule(0.0) == pytest.approx(0.33)
 
 

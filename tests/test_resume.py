@@ -268,3 +268,30 @@ def test_a_stage_whose_checkpoints_are_all_unreadable_restarts_and_stays_resumab
     assert state["rows"] == len(run_state.load_rows(folder / "eval.csv")) == 0
     _run(_config(), folder)  # resumes without a RunFolderError
     assert _steps(folder) == _steps(reference)
+
+
+def test_later_stages_train_with_the_continued_schedule_also_after_a_resume(tmp_path, monkeypatch):
+    """``hyperparameters.gradient_steps_continued``: the first stage (new weights) keeps ``gradient_steps``,
+    a stage carried from trained weights takes the other count, and a resume inside it keeps it."""
+    from uav_mujoco.agents.factory import ALGORITHM_CLASSES
+
+    tiny = {"hyperparameters": {**TINY_DQN["hyperparameters"], "gradient_steps_continued": 3}}
+    config = _config(presets=resolve_presets(("dqn",), {}, {"dqn": tiny}))
+
+    def updates(folder: Path) -> tuple[int, ...]:
+        stages = ("stage1_perm1", "stage2_perm2")
+        models = [ALGORITHM_CLASSES["dqn"].load(folder / stage / "final_model.zip") for stage in stages]
+        return tuple(x for m in models for x in (m.gradient_steps, m._n_updates))
+
+    _run(config, tmp_path / "whole")
+    # train_freq 4: stage 1 trains at steps 52..600 (after learning_starts 50), 138 times once each;
+    # stage 2 at 604..1200, 150 times three each
+    assert updates(tmp_path / "whole") == (1, 138, 3, 138 + 450)
+    _interrupt(monkeypatch, "on_step", "before", 900)  # inside stage 2, after its first checkpoint
+    with pytest.raises(Interrupt):
+        _run(config, tmp_path / "resumed")
+    monkeypatch.undo()
+    _run(config, tmp_path / "resumed")
+    # the checkpoint at stage step 200 (step 800) is written inside the rollout that ends there, before
+    # that rollout's update, so the resumed run trains 149 times in stage 2, each time three steps
+    assert updates(tmp_path / "resumed") == (1, 138, 3, 138 + 3 * 149)

@@ -32,10 +32,18 @@ from ..errors import ConfigError
 from ..mixture import mixture_parts
 from . import threads
 from .evaluation import EVAL_SEED_BASE, evaluate, model_policy
-from .factory import ALGORITHM_CLASSES, build_model, freeze_extractor, load_to_continue, make_vec_env, preset_env
+from .factory import (
+    ALGORITHM_CLASSES,
+    build_model,
+    freeze_extractor,
+    load_to_continue,
+    make_vec_env,
+    preset_env,
+    stage_gradient_steps,
+)
 from .loading import infer_algorithm, resolve_model_path, save_model, saved_architecture, vecnormalize_path
 from .plots import plot_curves, plot_run
-from .presets import ALGORITHMS, load_preset, merge
+from .presets import ALGORITHMS, DEFAULT_CONV2_PADDING, load_preset, merge
 from .reporting import Reporter, stage_label, stage_line
 from .run_state import Progress, RunFolderError
 
@@ -110,7 +118,7 @@ class RunConfig:
         # its weights keep their own network: a [policy] key that asks for another one would be ignored
         policy = self.preset(algorithm).get("policy", {})
         for key, saved in architecture.items():
-            wanted = policy.get(key, 1 if key == "conv2_padding" else saved)
+            wanted = policy.get(key, DEFAULT_CONV2_PADDING if key == "conv2_padding" else saved)
             if isinstance(saved, list):
                 wanted = list(wanted)
             if wanted != saved:
@@ -295,10 +303,26 @@ class AlgorithmRun:
         self.progress.begin_stage(k, model.num_timesteps, self.config.eval_freq)
         return model, model.num_timesteps
 
+    def _set_schedule(self, model, k: int, first: int) -> None:
+        """The stage's gradient steps per ``train_freq`` (``factory.stage_gradient_steps``), whichever way
+        the model came (new, carried, resumed or ``init_from``: a loaded model holds its saved value)."""
+        continued = k > first or self.config.init_from is not None
+        steps = stage_gradient_steps(self.preset, continued)
+        if steps is None:
+            return
+        hyper = self.preset["hyperparameters"]
+        if steps != int(hyper["gradient_steps"]):
+            self.reporter.line(
+                f"{self.label(k)}: {steps} gradient steps every {hyper['train_freq']} env steps "
+                f"(from trained weights: hyperparameters.gradient_steps_continued)"
+            )
+        model.gradient_steps = steps
+
     def _run_stage(self, k: int, first: int) -> None:
         cfg, perm = self.config, self.config.stages[k]
         venv = make_vec_env(perm, self.preset, cfg.seed + 7919 * k, cfg.n_envs, cfg.vec)
         model, stage_start = self._start_model(k, venv)
+        self._set_schedule(model, k, first)
         self.progress.clean_after_resume()
         if cfg.freeze_extractor and k > first:
             freeze_extractor(model)

@@ -32,6 +32,8 @@ import torch
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
+from .presets import DEFAULT_CONV2_PADDING
+
 
 def _conv_out(n: int, kernel: int, stride: int, padding: int) -> int:
     return (n + 2 * padding - kernel) // stride + 1
@@ -51,7 +53,7 @@ class VoxelExtractor(BaseFeaturesExtractor):
         goal_features: int = 64,
         goal_scale: float = 5.0,
         neighbours: bool = True,
-        conv2_padding: int = 1,
+        conv2_padding: int = DEFAULT_CONV2_PADDING,
     ):
         map_space = observation_space["map"]
         assert isinstance(map_space, gym.spaces.Box)

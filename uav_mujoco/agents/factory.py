@@ -20,7 +20,7 @@ from ..sensor import MapConfig
 from .collision_replay import CollisionReplayBuffer
 from .extractor import VoxelExtractor
 from .occupancy_penalty import occupied_share
-from .presets import preset_reward
+from .presets import DEFAULT_CONV2_PADDING, preset_reward
 
 
 class DDPGTwoRates(DDPG):
@@ -195,7 +195,7 @@ def policy_kwargs(preset: dict[str, Any]) -> dict[str, Any]:
         kwargs["n_critics"] = int(policy["n_critics"])
     if policy.get("share_extractor"):
         kwargs["share_features_extractor"] = True
-    if policy.get("conv2_padding", 1) != 1:  # the default extractor's models keep SB3's default kwargs
+    if policy.get("conv2_padding", DEFAULT_CONV2_PADDING) != DEFAULT_CONV2_PADDING:  # the default keeps SB3's kwargs
         kwargs["features_extractor_kwargs"] = {"conv2_padding": int(policy["conv2_padding"])}
     kwargs["optimizer_kwargs"] = optimizer_kwargs(preset)
     return kwargs
@@ -231,12 +231,26 @@ def hyperparameters(preset: dict[str, Any]) -> dict[str, Any]:
     goes to the optimizer instead (``policy_kwargs``)."""
     hyper = dict(preset["hyperparameters"])
     hyper.pop("weight_decay", None)
+    hyper.pop("gradient_steps_continued", None)  # a stage's schedule, set by stage_gradient_steps
     if hyper.get("occupancy_penalty", 0.0) > 0.0:
         hyper["occupancy_channel"] = occupancy_channel(preset)
     for key in ("buffer_size", *COUNTS):
         if key in hyper:
             hyper[key] = int(hyper[key])
     return hyper
+
+
+def stage_gradient_steps(preset: dict[str, Any], continued: bool) -> int | None:
+    """Gradient steps per ``train_freq`` of an off-policy stage (None for PPO): ``gradient_steps``, or
+    ``gradient_steps_continued`` where that is set (> 0) and the stage starts from trained weights
+    (``continued``: a stage after the run's first, or a first stage under ``--init-from``). DDPG from new
+    weights needs its six updates per 20 env steps to learn permutation 1 in 4k steps; from a trained
+    model two learned the later stages as well (README, Learning evidence)."""
+    hyper = preset["hyperparameters"]
+    if "gradient_steps" not in hyper:
+        return None
+    later = int(hyper.get("gradient_steps_continued", 0))
+    return later if continued and later > 0 else int(hyper["gradient_steps"])
 
 
 def occupancy_channel(preset: dict[str, Any]) -> int:

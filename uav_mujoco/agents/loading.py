@@ -17,6 +17,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from ..atomic import atomic_path, write_bytes_atomic
 from .factory import ALGORITHM_CLASSES, preset_env
+from .presets import DEFAULT_CONV2_PADDING
 
 POLICY_FILE = "policy.json"
 MODEL_FILE = "model.zip"
@@ -65,7 +66,7 @@ def saved_architecture(path: str | Path) -> dict[str, Any]:
     (``net_arch``, ``conv2_padding``), read from its readable ``policy_kwargs`` without loading torch."""
     kwargs = saved_data(path).get("policy_kwargs", {})
     extractor = kwargs.get("features_extractor_kwargs") or {}
-    architecture: dict[str, Any] = {"conv2_padding": int(extractor.get("conv2_padding", 1))}
+    architecture: dict[str, Any] = {"conv2_padding": int(extractor.get("conv2_padding", DEFAULT_CONV2_PADDING))}
     if isinstance(kwargs.get("net_arch"), list):
         architecture["net_arch"] = list(kwargs["net_arch"])
     return architecture

@@ -21,6 +21,10 @@ reward preset's scales; empty: Table I exactly."""
 ENV_FIXED = ("scene", "map", "reward", "action_mode")
 """EnvConfig fields a preset sets through its own keys (permutation, map_channels, reward, action_mode)."""
 
+DEFAULT_CONV2_PADDING = 1
+"""``[policy] conv2_padding`` where a preset or a saved model does not say: the extractor of the committed
+policies (``extractor.VoxelExtractor``; 0 is the cheaper unpadded layer)."""
+
 VARIANTS = ("paper", "tuned")
 """``paper``: Table II exactly (``presets/<algo>.toml``). ``tuned``: the settings that learn here within a
 2-core budget (``presets/<algo>_tuned.toml``: the paper preset with the changes it lists)."""
@@ -157,7 +161,7 @@ def validate(preset: dict[str, Any]) -> None:
     share = preset.get("policy", {}).get("share_extractor", False)
     if not isinstance(share, bool):
         raise ConfigError(f"policy.share_extractor={share!r} is invalid: must be true or false")
-    padding = preset.get("policy", {}).get("conv2_padding", 1)
+    padding = preset.get("policy", {}).get("conv2_padding", DEFAULT_CONV2_PADDING)
     if isinstance(padding, bool) or padding not in (0, 1):
         raise ConfigError(f"policy.conv2_padding={padding!r} is invalid: must be 0 or 1 (1: the default extractor)")
     _validate_collision_replay(preset, tuple(channels))
@@ -165,6 +169,12 @@ def validate(preset: dict[str, Any]) -> None:
     for key, value in hyper.items():
         if isinstance(value, bool) or not isinstance(value, (int, float)) or value != value:
             raise ConfigError(f"hyperparameters.{key}={value!r} is invalid: must be a number")
+    later = hyper.get("gradient_steps_continued", 0)
+    if later != int(later) or later < 0:
+        raise ConfigError(
+            f"hyperparameters.gradient_steps_continued={later!r} is invalid: must be an integer >= 0 "
+            "(gradient steps per train_freq in stages started from trained weights; 0: gradient_steps)"
+        )
     # DDPG's TD3 options (factory.DDPGTwoRates)
     delay = hyper.get("policy_delay", 1)
     if delay != int(delay) or delay < 1:
