@@ -15,7 +15,7 @@ pytest.importorskip("stable_baselines3")
 from uav_mujoco import UavNavEnv  # noqa: E402
 from uav_mujoco.agents.extractor import VoxelExtractor  # noqa: E402
 from uav_mujoco.agents.factory import ALGORITHM_CLASSES, extractors  # noqa: E402
-from uav_mujoco.agents.presets import load_preset, merge, parse_assignment, validate  # noqa: E402
+from uav_mujoco.agents.presets import VARIANTS, load_preset, merge, parse_assignment, validate  # noqa: E402
 from uav_mujoco.errors import ConfigError  # noqa: E402
 from uav_mujoco.sensor import MapConfig  # noqa: E402
 
@@ -400,6 +400,13 @@ def test_tuned_presets_change_only_what_they_list():
     }
     assert (paper["variant"], tuned["variant"]) == ("paper", "tuned")
     assert load_preset("ddpg", "tuned")["hyperparameters"]["train_freq"] == 20
+    from uav_mujoco.agents.factory import stage_gradient_steps
+
+    # DDPG tuned: six updates per 20 env steps from new weights, two from trained ones; paper: 3 always
+    schedules = {v: [stage_gradient_steps(load_preset("ddpg", v), c) for c in (False, True)] for v in VARIANTS}
+    assert schedules == {"paper": [3, 3], "tuned": [6, 2]}
+    assert stage_gradient_steps(load_preset("dqn", "tuned"), True) == 1
+    assert stage_gradient_steps(load_preset("ppo", "tuned"), True) is None
     with pytest.raises(ConfigError, match="preset='fast' is invalid: must be one of paper, tuned"):
         load_preset("ppo", "fast")
 
