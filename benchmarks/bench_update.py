@@ -2,12 +2,17 @@
 
     python benchmarks/bench_update.py --algorithm dqn --change policy.conv2_padding=0
     python benchmarks/bench_update.py --algorithm ddpg --permutation perm6 --change hyperparameters.policy_delay=2
+    python benchmarks/bench_update.py --algorithm ddpg --learn 400 --set hyperparameters.gradient_steps_continued=0 \
+        --change hyperparameters.gradient_steps_continued=2
 
 One model of each (A: the preset with the ``--set`` changes, B: A with the ``--change`` ones) fills its
 replay buffer with a short ``learn()`` (``learning_starts`` + 100 env steps), then every round times
 ``--steps`` gradient steps of A and of B in turn (``model.train(1, batch_size)``). Drift of a shared
 machine hits both alike, so the figure to read is the median of the per-round ratios A / B; the medians
 of each are printed beside it. DQN and DDPG only (PPO's update is a whole rollout's epochs).
+With ``--learn N`` each round times N env steps of ``learn()`` instead (acting, env steps and the updates
+of the preset's schedule for that permutation, as ``bench_train.py`` times them) and reports env steps/s,
+B / A being B's speed-up.
 """
 
 from __future__ import annotations
@@ -30,13 +35,20 @@ def main() -> None:
     p.add_argument("--rounds", type=int, default=10)
     p.add_argument("--steps", type=int, default=8, help="gradient steps of each model per round")
     p.add_argument("--threads", type=int, default=2, help="torch threads")
+    p.add_argument(
+        "--learn",
+        type=int,
+        default=0,
+        metavar="N",
+        help="time N env steps of learn() per model and round (acting, env, updates) instead of gradient steps",
+    )
     args = p.parse_args()
     presets = checked_presets(p, args)
 
     import torch
 
     from uav_mujoco.agents.allocator import tune_malloc
-    from uav_mujoco.agents.factory import build_model, make_vec_env
+    from uav_mujoco.agents.factory import build_model, make_vec_env, stage_gradient_steps
 
     tune_malloc()
     torch.set_num_threads(args.threads)
@@ -44,24 +56,38 @@ def main() -> None:
     for name, preset in presets.items():
         venv = make_vec_env(args.permutation, preset, seed=0)
         model = build_model(preset, venv, seed=0)
+        model.gradient_steps = stage_gradient_steps(preset, continued=args.permutation != "perm1")  # as bench_train
         model.learn(total_timesteps=int(preset["hyperparameters"].get("learning_starts", 1000)) + 100)
         models[name] = (model, int(preset["hyperparameters"]["batch_size"]))
-    times: dict[str, list[float]] = {name: [] for name in models}
+    samples: dict[str, list[float]] = {name: [] for name in models}
     for _ in range(args.rounds):
         for name, (model, batch) in models.items():
             start = time.perf_counter()
+            if args.learn:
+                model.learn(total_timesteps=args.learn, reset_num_timesteps=False)
+                samples[name].append(args.learn / (time.perf_counter() - start))
+                continue
             for _ in range(args.steps):
                 model.train(1, batch)
-            times[name].append(1000.0 * (time.perf_counter() - start) / args.steps)
-    ratios = [a / b for a, b in zip(times["A"], times["B"])]
-    rows = {
-        "A ms per gradient step": statistics.median(times["A"]),
-        "B ms per gradient step": statistics.median(times["B"]),
-        "A / B (median of the rounds' ratios)": statistics.median(ratios),
-    }
+            samples[name].append(1000.0 * (time.perf_counter() - start) / args.steps)
+    a, b = samples["A"], samples["B"]
+    if args.learn:
+        what = f"learn(), {args.learn} env steps a round"
+        rows = {
+            "A env steps/s": statistics.median(a),
+            "B env steps/s": statistics.median(b),
+            "B / A (median of the rounds' ratios)": statistics.median(y / x for x, y in zip(a, b)),
+        }
+    else:
+        what = "gradient step"
+        rows = {
+            "A ms per gradient step": statistics.median(a),
+            "B ms per gradient step": statistics.median(b),
+            "A / B (median of the rounds' ratios)": statistics.median(x / y for x, y in zip(a, b)),
+        }
     spec = {"algorithm": args.algorithm, "permutation": args.permutation, "set": args.set, "change": args.change}
     print(json.dumps(spec))
-    report(f"gradient step, {args.algorithm} {args.variant} {args.permutation}, torch threads {args.threads}", rows, "")
+    report(f"{what}, {args.algorithm} {args.variant} {args.permutation}, torch threads {args.threads}", rows, "")
 
 
 def checked_presets(p: argparse.ArgumentParser, args: argparse.Namespace) -> dict[str, dict]:
@@ -76,6 +102,8 @@ def checked_presets(p: argparse.ArgumentParser, args: argparse.Namespace) -> dic
     for flag in ("rounds", "steps", "threads"):
         if getattr(args, flag) < 1:
             p.error(f"--{flag}={getattr(args, flag)} is invalid: must be an integer >= 1")
+    if args.learn < 0:
+        p.error(f"--learn={args.learn} is invalid: must be >= 1 (env steps a round), or 0 (gradient steps)")
     try:
         a = load_preset(args.algorithm, args.variant)
         for change in own_changes(args.set, args.algorithm, "set"):

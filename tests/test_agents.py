@@ -364,6 +364,7 @@ def test_train_benchmark_refuses_a_bad_set_before_measuring():
         (["--rounds", "0"], "--rounds=0 is invalid: must be an integer >= 1"),
         (["--change", "dqn.policy.conv2_padding=3"], "policy.conv2_padding=3 is invalid: must be 0 or 1"),
         (["--set", "ddpg.policy.conv2_padding=0"], "--set ddpg.policy... is invalid here: this run measures dqn"),
+        (["--learn", "-1"], "--learn=-1 is invalid: must be >= 1 (env steps a round), or 0"),
     ],
 )
 def test_update_benchmark_refuses_bad_input_before_building_models(argv, message):

@@ -1,6 +1,6 @@
 """Train PPO, DQN and/or DDPG through the paper's curriculum (Table III permutations in order).
 
-    python training/run_curriculum.py                       # the embedded default (about 5 min here)
+    python training/run_curriculum.py                       # the embedded default (about 6 min here)
     python training/run_curriculum.py --algo all --stages perm1,perm2 --steps-per-stage 60000
     python training/run_curriculum.py --algo dqn --advance-threshold 0.9 --freeze-extractor
     python training/run_curriculum.py --algo ppo --start-stage 6      # straight to the last stage
