@@ -47,7 +47,7 @@ def measure(algorithm: str, variant: str, permutation: str, steps: int, changes:
     import torch
 
     from uav_mujoco.agents.allocator import tune_malloc
-    from uav_mujoco.agents.factory import build_model, make_vec_env, stage_gradient_steps
+    from uav_mujoco.agents.factory import build_model, make_vec_env, set_stage_schedule
     from uav_mujoco.agents.presets import load_preset, merge
 
     tune_malloc()
@@ -55,9 +55,7 @@ def measure(algorithm: str, variant: str, permutation: str, steps: int, changes:
     preset = merge(load_preset(algorithm, variant), changes) if changes else load_preset(algorithm, variant)
     venv = make_vec_env(permutation, preset, seed=0)
     model = build_model(preset, venv, seed=0)
-    schedule = stage_gradient_steps(preset, continued=permutation != "perm1")
-    if schedule is not None:
-        model.gradient_steps = schedule
+    set_stage_schedule(model, preset, continued=permutation != "perm1")  # perm 1: the curriculum's first stage
     hyper = preset["hyperparameters"]
     if algorithm == "ppo":  # whole rollouts, so that the timed part holds its updates
         warmup = hyper["n_steps"] * preset["n_envs"]

@@ -48,7 +48,7 @@ def main() -> None:
     import torch
 
     from uav_mujoco.agents.allocator import tune_malloc
-    from uav_mujoco.agents.factory import build_model, make_vec_env, stage_gradient_steps
+    from uav_mujoco.agents.factory import build_model, make_vec_env, set_stage_schedule
 
     tune_malloc()
     torch.set_num_threads(args.threads)
@@ -56,7 +56,7 @@ def main() -> None:
     for name, preset in presets.items():
         venv = make_vec_env(args.permutation, preset, seed=0)
         model = build_model(preset, venv, seed=0)
-        model.gradient_steps = stage_gradient_steps(preset, continued=args.permutation != "perm1")  # as bench_train
+        set_stage_schedule(model, preset, continued=args.permutation != "perm1")  # as bench_train
         model.learn(total_timesteps=int(preset["hyperparameters"].get("learning_starts", 1000)) + 100)
         models[name] = (model, int(preset["hyperparameters"]["batch_size"]))
     samples: dict[str, list[float]] = {name: [] for name in models}

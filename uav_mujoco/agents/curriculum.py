@@ -39,7 +39,7 @@ from .factory import (
     load_to_continue,
     make_vec_env,
     preset_env,
-    stage_gradient_steps,
+    set_stage_schedule,
 )
 from .loading import infer_algorithm, resolve_model_path, save_model, saved_architecture, vecnormalize_path
 from .plots import plot_curves, plot_run
@@ -306,17 +306,13 @@ class AlgorithmRun:
     def _set_schedule(self, model, k: int, first: int) -> None:
         """The stage's gradient steps per ``train_freq`` (``factory.stage_gradient_steps``), whichever way
         the model came (new, carried, resumed or ``init_from``: a loaded model holds its saved value)."""
-        continued = k > first or self.config.init_from is not None
-        steps = stage_gradient_steps(self.preset, continued)
-        if steps is None:
-            return
+        steps = set_stage_schedule(model, self.preset, continued=k > first or self.config.init_from is not None)
         hyper = self.preset["hyperparameters"]
-        if steps != int(hyper["gradient_steps"]):
+        if steps is not None and steps != int(hyper["gradient_steps"]):
             self.reporter.line(
                 f"{self.label(k)}: {steps} gradient steps every {hyper['train_freq']} env steps "
                 f"(from trained weights: hyperparameters.gradient_steps_continued)"
             )
-        model.gradient_steps = steps
 
     def _run_stage(self, k: int, first: int) -> None:
         cfg, perm = self.config, self.config.stages[k]

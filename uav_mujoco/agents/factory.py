@@ -253,6 +253,15 @@ def stage_gradient_steps(preset: dict[str, Any], continued: bool) -> int | None:
     return later if continued and later > 0 else int(hyper["gradient_steps"])
 
 
+def set_stage_schedule(model: BaseAlgorithm, preset: dict[str, Any], continued: bool) -> int | None:
+    """Give an off-policy ``model`` its stage's ``stage_gradient_steps`` (a loaded model holds its saved
+    count, so this is set whichever way the model came); returns the count, None for PPO."""
+    steps = stage_gradient_steps(preset, continued)
+    if steps is not None:
+        model.gradient_steps = steps  # type: ignore[attr-defined]
+    return steps
+
+
 def occupancy_channel(preset: dict[str, Any]) -> int:
     """Index of the 'occupancy' channel in the preset's map (validate() has checked it is there where used)."""
     return list(preset.get("map_channels", ["occupancy"])).index("occupancy")
