@@ -45,6 +45,7 @@ def measure(algorithm: str, variant: str, permutation: str, steps: int, changes:
     """The timed ``learn()``'s env steps/s, and the shares of its time spent in the updates (``train()``)
     and in the vector env's ``step()`` (resets included); the rest is action selection and SB3's loop."""
     import torch
+    from common import continued_stage
 
     from uav_mujoco.agents.allocator import tune_malloc
     from uav_mujoco.agents.factory import build_model, make_vec_env, set_stage_schedule
@@ -55,7 +56,7 @@ def measure(algorithm: str, variant: str, permutation: str, steps: int, changes:
     preset = merge(load_preset(algorithm, variant), changes) if changes else load_preset(algorithm, variant)
     venv = make_vec_env(permutation, preset, seed=0)
     model = build_model(preset, venv, seed=0)
-    set_stage_schedule(model, preset, continued=permutation != "perm1")  # perm 1: the curriculum's first stage
+    set_stage_schedule(model, preset, continued=continued_stage(permutation))
     hyper = preset["hyperparameters"]
     if algorithm == "ppo":  # whole rollouts, so that the timed part holds its updates
         warmup = hyper["n_steps"] * preset["n_envs"]
@@ -72,6 +73,16 @@ def measure(algorithm: str, variant: str, permutation: str, steps: int, changes:
     venv.close()
     shares = {f"{k}_share": v / elapsed for k, v in spent.items()}
     return {"rate": (model.num_timesteps - before) / elapsed, **shares}
+
+
+def ceilings(measured: dict[str, float]) -> dict[str, float]:
+    """What the measured shares leave room for: the rate if choosing actions and SB3's loop took no time
+    (updates and env steps only), and if only the updates took time. A target above the second cannot be
+    reached by a faster env or loop, only by cheaper or fewer updates."""
+    rate, update, env = measured["rate"], measured["update_share"], measured["env_share"]
+    if not 0.0 < update <= 1.0 or not 0.0 <= env <= 1.0:
+        return {}  # PPO's shares on a short run can be 0; nothing to say then
+    return {"ceiling_free_acting": round(rate / min(1.0, update + env), 1), "ceiling_updates": round(rate / update, 1)}
 
 
 def timed(owner: object, method: str, spent: dict[str, float], key: str) -> None:
@@ -168,8 +179,15 @@ def main() -> None:
                         measured = run_one({**spec, "changes": combined(base, changes)}, env)
                         rows[key] = measured["rate"]
                         shares[key] = {k: round(v, 3) for k, v in measured.items() if k != "rate"}
+                        shares[key].update(ceilings(measured))
                         update, stepping = 100 * measured["update_share"], 100 * measured["env_share"]
                         split = f"updates {update:.0f} %, env {stepping:.0f} %"
+                        caps = shares[key]
+                        if "ceiling_updates" in caps:
+                            split += (
+                                f"; at most {caps['ceiling_free_acting']:.0f} with acting free, "
+                                f"{caps['ceiling_updates']:.0f} with the updates alone"
+                            )
                         print(f"{key}: {rows[key]:.1f} env steps/s ({split})", flush=True)
     if not args.no_contention:
         rows.update(contention(int(STEPS["dqn"] * args.scale), args.settings))

@@ -22,7 +22,7 @@ import json
 import statistics
 import time
 
-from common import report
+from common import continued_stage, report
 
 
 def main() -> None:
@@ -56,7 +56,7 @@ def main() -> None:
     for name, preset in presets.items():
         venv = make_vec_env(args.permutation, preset, seed=0)
         model = build_model(preset, venv, seed=0)
-        set_stage_schedule(model, preset, continued=args.permutation != "perm1")  # as bench_train
+        set_stage_schedule(model, preset, continued=continued_stage(args.permutation))
         model.learn(total_timesteps=int(preset["hyperparameters"].get("learning_starts", 1000)) + 100)
         models[name] = (model, int(preset["hyperparameters"]["batch_size"]))
     samples: dict[str, list[float]] = {name: [] for name in models}

@@ -19,6 +19,12 @@ def median_ms(fn: Callable[[], object], repeats: int, warmup: int = 3) -> float:
     return 1000.0 * statistics.median(samples)
 
 
+def continued_stage(permutation: str) -> bool:
+    """Whether the curriculum trains ``permutation`` from trained weights: permutation 1 is its first stage
+    (new weights), every other one follows a stage (``factory.set_stage_schedule``'s ``continued``)."""
+    return permutation != "perm1"
+
+
 def report(title: str, rows: dict[str, float], unit: str = "ms") -> None:
     print(f"## {title}")
     width = max(len(k) for k in rows)

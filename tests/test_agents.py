@@ -555,3 +555,16 @@ def test_fused_adam_takes_the_same_step_as_the_loop():
             optimizer.step()
     for w, c in zip(weights, copies):
         assert torch.allclose(w, c, atol=1e-6)
+
+
+def test_train_benchmark_ceilings_follow_from_the_measured_shares():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("bench_train", ROOT / "benchmarks" / "bench_train.py")
+    assert spec is not None and spec.loader is not None
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    # 150 env steps/s with 75 % of the time in updates and 15 % in env steps: 150 / 0.9 and 150 / 0.75
+    caps = bench.ceilings({"rate": 150.0, "update_share": 0.75, "env_share": 0.15})
+    assert caps == {"ceiling_free_acting": 166.7, "ceiling_updates": 200.0}
+    assert bench.ceilings({"rate": 800.0, "update_share": 0.0, "env_share": 0.4}) == {}
