@@ -81,7 +81,7 @@ def ceilings(measured: dict[str, float]) -> dict[str, float]:
     reached by a faster env or loop, only by cheaper or fewer updates."""
     rate, update, env = measured["rate"], measured["update_share"], measured["env_share"]
     if not 0.0 < update <= 1.0 or not 0.0 <= env <= 1.0:
-        return {}  # PPO's shares on a short run can be 0; nothing to say then
+        return {}  # no timed update (or shares out of range): no ceiling to give
     return {"ceiling_free_acting": round(rate / min(1.0, update + env), 1), "ceiling_updates": round(rate / update, 1)}
 
 
@@ -179,11 +179,11 @@ def main() -> None:
                         measured = run_one({**spec, "changes": combined(base, changes)}, env)
                         rows[key] = measured["rate"]
                         shares[key] = {k: round(v, 3) for k, v in measured.items() if k != "rate"}
-                        shares[key].update(ceilings(measured))
+                        caps = ceilings(measured)
+                        shares[key].update(caps)
                         update, stepping = 100 * measured["update_share"], 100 * measured["env_share"]
                         split = f"updates {update:.0f} %, env {stepping:.0f} %"
-                        caps = shares[key]
-                        if "ceiling_updates" in caps:
+                        if caps:
                             split += (
                                 f"; at most {caps['ceiling_free_acting']:.0f} with acting free, "
                                 f"{caps['ceiling_updates']:.0f} with the updates alone"
