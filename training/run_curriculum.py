@@ -1,14 +1,19 @@
 """Train PPO, DQN and/or DDPG through the paper's curriculum (Table III permutations in order).
 
-    python training/run_curriculum.py                       # the embedded default (about 6 min here)
-    python training/run_curriculum.py --algo all --stages perm1,perm2 --steps-per-stage 60000
-    python training/run_curriculum.py --algo dqn --advance-threshold 0.9 --freeze-extractor
+    python training/run_curriculum.py                       # the main job (its defaults below; about 10 min)
+    python training/run_curriculum.py --seed 1              # the same job with another seed
+    python training/run_curriculum.py --recipe training/recipes/dqn.toml   # re-make a committed policy
+    python training/run_curriculum.py --algo dqn --stages perm1,perm2,perm3 --steps-per-stage 60000
     python training/run_curriculum.py --algo ppo --start-stage 6      # straight to the last stage
     python training/run_curriculum.py --set hyperparameters.learning_rate=1e-4 --set ppo.n_envs=2
     python training/run_curriculum.py --resume runs/20261212-130000
 
 Every run writes a folder (default runs/<time>) with the resolved config, the command line, checkpoints,
 the best and final model of each stage, eval.csv and plots; --resume continues it after an interruption.
+With no argument it trains all three algorithms through permutations 1 and 2 (each stage ends early at
+0.9 evaluation success) and closes with a table of its final models beside the committed policies and
+the baselines on the same evaluation episodes. A --recipe run trains every phase of a recipe file into one
+folder and exports RUN/policy/ with its policy.json.
 """
 
 from __future__ import annotations
@@ -25,93 +30,135 @@ from pathlib import Path
 from uav_mujoco.agents.allocator import tune_malloc
 from uav_mujoco.agents.threads import parse_threads
 
-# The embedded default (the main job): PPO, DQN and DDPG each through permutations 1 and 2, up to 12k steps a
-# stage (a stage ends early at 0.9 evaluation success), with the tuned presets (the --preset default) and
-# the visited-voxel map channel, evaluated
-# every 4k steps on 20 held-out episodes. It is an ordinary command line: running it with any flag
-# instead starts from the flag defaults below, not from this list.
-DEFAULT_ARGS = [
-    "--algo",
-    "all",
-    "--stages",
-    "perm1,perm2",
-    "--steps-per-stage",
-    "12000",
-    "--advance-threshold",
-    "0.9",
-    "--eval-freq",
-    "4000",
-    "--eval-episodes",
-    "20",
-    "--set",
-    'map_channels=["occupancy","visited"]',
-]
+MAIN_JOB_STEPS = "ppo=60000,dqn=12000,ddpg=12000"
+"""The main job's stage budgets: PPO needs about 55k permutation-1 steps to reach 0.9 success, DQN and DDPG
+reach their levels in 12k."""
+
+
+class _HelpFormatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
+    """The module doc as written, and every flag's default after its help."""
+
+
+def parse_steps(text: str) -> tuple[int, dict[str, int]]:
+    """``--steps-per-stage``: 'N' for every algorithm, or 'ppo=N,dqn=M,...' (unnamed ones: the largest)."""
+    from uav_mujoco.agents.presets import ALGORITHMS
+
+    def count(raw: str) -> int:
+        try:
+            value = int(raw.replace("_", ""))
+        except ValueError:
+            value = 0
+        if value < 1:
+            raise argparse.ArgumentTypeError(
+                f"--steps-per-stage={text!r} is invalid: give an integer >= 1, or ALGO=N pairs such as {MAIN_JOB_STEPS}"
+            )
+        return value
+
+    if "=" not in text:
+        return count(text), {}
+    per: dict[str, int] = {}
+    for part in (p.strip() for p in text.split(",") if p.strip()):
+        name, _, raw = part.partition("=")
+        if name.strip() not in ALGORITHMS:
+            raise argparse.ArgumentTypeError(
+                f"--steps-per-stage={text!r} is invalid: {name.strip()!r} is not one of {', '.join(ALGORITHMS)}"
+            )
+        per[name.strip()] = count(raw)
+    return max(per.values()), per
 
 
 def parser() -> argparse.ArgumentParser:
     from uav_mujoco.agents.presets import ALGORITHMS
     from uav_mujoco.env_config import PERMUTATIONS
+    from uav_mujoco.sensor import MAP_CHANNELS
 
-    p = argparse.ArgumentParser(
-        prog="run_curriculum.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    p.add_argument("--algo", default="ppo", help=f"one of {', '.join(ALGORITHMS)}, a comma list, or 'all'")
+    p = argparse.ArgumentParser(prog="run_curriculum.py", description=__doc__, formatter_class=_HelpFormatter)
+    p.add_argument("--algo", default="all", help=f"one of {', '.join(ALGORITHMS)}, a comma list, or 'all'")
     p.add_argument(
         "--stages",
-        default=",".join(n for n in PERMUTATIONS if n.startswith("perm")),
+        default="perm1,perm2",
         help=f"comma list of permutations in order ({', '.join(PERMUTATIONS)}); a stage may mix several, "
         "'perm2+perm6': every episode then draws one of them",
     )
-    p.add_argument("--steps-per-stage", type=int, default=100_000)
+    p.add_argument(
+        "--steps-per-stage",
+        default=MAIN_JOB_STEPS,
+        help="env steps per stage: one integer for every algorithm, or ALGO=N pairs",
+    )
     p.add_argument(
         "--advance-threshold",
         type=float,
-        default=None,
-        help="leave a stage once evaluation success reaches this rate (0-1)",
+        default=0.9,
+        help="leave a stage once evaluation success reaches this rate (0-1); 0 or less: spend every budget",
     )
-    p.add_argument("--start-stage", type=int, default=1, help="1-based stage to start from, from scratch")
+    p.add_argument("--start-stage", type=int, default=1, help="1-based stage to start from, from new weights")
     p.add_argument(
         "--init-from",
         default=None,
         metavar="MODEL",
         help="start the first stage from this saved model (a .zip or a policy folder such as "
-        "results/policies/ddpg) instead of new weights, e.g. a rehearsal stage 'perm2+perm3+perm6'",
+        "results/policies/dqn) instead of new weights; train with its env settings (its policy.json)",
     )
     p.add_argument("--freeze-extractor", action="store_true", help="freeze the Conv3d extractor after stage 1")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="the run's seed (training range: 0 to 99,999)")
     p.add_argument("--n-envs", type=int, default=None, help="parallel envs (default: the preset's)")
     p.add_argument(
-        "--vec",
-        choices=("dummy", "subproc"),
-        default="dummy",
-        help="DummyVecEnv or SubprocVecEnv for the parallel envs",
+        "--vec", choices=("dummy", "subproc"), default="dummy", help="DummyVecEnv or SubprocVecEnv for the envs"
     )
-    p.add_argument("--eval-freq", type=int, default=5_000, help="env steps between evaluations")
-    p.add_argument("--eval-episodes", type=int, default=20)
+    p.add_argument("--eval-freq", type=int, default=4_000, help="env steps between evaluations")
+    p.add_argument(
+        "--eval-episodes", type=int, default=20, help="episodes per evaluation (validation seeds 1,000,000 + i)"
+    )
     p.add_argument(
         "--preset",
         choices=("paper", "tuned"),
         default="tuned",
-        help="hyperparameter presets: 'paper' (Table II exactly) or 'tuned' (what learns here; "
-        "each uav_mujoco/agents/presets/<algo>_tuned.toml lists its changes)",
+        help="preset files: 'paper' (Table II exactly) or 'tuned' (each uav_mujoco/agents/presets/"
+        "<algo>_tuned.toml lists its changes)",
+    )
+    p.add_argument(
+        "--map-channels",
+        default="occupancy,visited",
+        help=f"comma list of map channels for every algorithm ({', '.join(MAP_CHANNELS)}); "
+        "'occupancy' alone is the paper's map",
     )
     p.add_argument(
         "--set",
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="override a preset value, e.g. hyperparameters.gamma=0.99 or dqn.n_envs=2",
+        help="override a preset value, e.g. hyperparameters.gamma=0.99 or dqn.n_envs=2 (repeatable)",
     )
     p.add_argument("--config", type=Path, help="TOML file of overrides ([ppo], [dqn], [ddpg] or top level)")
-    p.add_argument("--run-dir", type=Path, default=None)
-    p.add_argument("--resume", type=Path, default=None, help="continue the run in this folder")
-    p.add_argument("--no-progress", action="store_true")
-    p.add_argument("--no-video", action="store_true")
+    p.add_argument(
+        "--recipe",
+        type=Path,
+        default=None,
+        help="train every phase of a recipe file (training/recipes/*.toml) into one run folder; "
+        "the recipe sets everything the flags above would",
+    )
+    p.add_argument(
+        "--cap-steps",
+        type=int,
+        default=None,
+        metavar="N",
+        help="with --recipe: every stage at most N steps, evaluations every N (a smoke test of the recipe)",
+    )
+    p.add_argument("--run-dir", type=Path, default=None, help="the run folder (default: runs/<time>)")
+    p.add_argument("--resume", type=Path, default=None, help="continue the run (or recipe run) in this folder")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars (lines only)")
+    p.add_argument("--no-video", action="store_true", help="no rollout video at the end of each stage")
+    p.add_argument(
+        "--no-compare",
+        action="store_true",
+        help="skip the closing table of the final models beside the committed policies and baselines",
+    )
     p.add_argument(
         "--torch-threads",
-        default="auto",
-        help="torch CPU threads: a count, or 'auto' (default): 2 (the cores if fewer), 1 while other processes "
-        "keep a core busy, re-checked every 30 s (uav_mujoco/agents/threads.py)",
+        default="1",
+        help="torch CPU threads for the whole run, recorded in config.json: a count, or 'auto' (2, or 1 while "
+        "other processes keep a core busy, re-checked every 30 s): faster on a busy machine, but the thread "
+        "count then changes the floating-point results and a seed no longer fixes the run",
     )
     return p
 
@@ -138,12 +185,19 @@ def build_config(args: argparse.Namespace, p: argparse.ArgumentParser):
         deep_update(changes_all, set_all)
         for a in ALGORITHMS:
             deep_update(changes_by_algo[a], set_by_algo[a])
+        channels = [c.strip() for c in args.map_channels.split(",") if c.strip()]
+        changes_all = {"map_channels": channels, **changes_all}
         presets = resolve_presets(algorithms, changes_all, changes_by_algo, args.preset)
+        try:
+            steps, per_algorithm = parse_steps(args.steps_per_stage)
+        except argparse.ArgumentTypeError as error:
+            p.error(str(error))
         return RunConfig(
             algorithms=tuple(algorithms),
             stages=tuple(s.strip() for s in args.stages.split(",")),
-            steps_per_stage=args.steps_per_stage,
-            advance_threshold=args.advance_threshold,
+            steps_per_stage=steps,
+            algorithm_steps={a: n for a, n in per_algorithm.items() if a in algorithms},
+            advance_threshold=args.advance_threshold if args.advance_threshold > 0 else None,
             start_stage=args.start_stage,
             freeze_extractor=args.freeze_extractor,
             seed=args.seed,
@@ -154,17 +208,19 @@ def build_config(args: argparse.Namespace, p: argparse.ArgumentParser):
             presets=presets,
             record_video=not args.no_video,
             init_from=args.init_from,
+            torch_threads=args.torch_threads,
         )
     except (ConfigError, tomllib.TOMLDecodeError) as error:
         p.error(str(error))
 
 
-RESUMABLE_FLAGS = ("--resume", "--no-progress", "--no-video", "--torch-threads")
+RESUMABLE_FLAGS = ("--resume", "--no-progress", "--no-video", "--no-compare")
 """Flags that may be given with --resume; every other flag must match the stored run or is refused."""
 FIELD_OF_FLAG = {
     "--algo": "algorithms",
     "--stages": "stages",
     "--steps-per-stage": "steps_per_stage",
+    "--torch-threads": "torch_threads",
     "--advance-threshold": "advance_threshold",
     "--start-stage": "start_stage",
     "--init-from": "init_from",
@@ -177,6 +233,7 @@ FIELD_OF_FLAG = {
     "--preset": "presets",
     "--set": "presets",
     "--config": "presets",
+    "--map-channels": "presets",
 }
 
 
@@ -255,26 +312,98 @@ def new_run_dir(requested: Path | None, p: argparse.ArgumentParser) -> Path:
     p.error(f"could not create a new run folder beside {base}")
 
 
-def main(argv: list[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    p = parser()
-    args = p.parse_args(argv if argv else DEFAULT_ARGS)  # before the heavy imports: --help stays fast
-    try:
-        threads = parse_threads(args.torch_threads)
-    except ValueError as error:
-        p.error(str(error))
-    tune_malloc()
+RECIPE_FILE = "recipe.toml"
+"""What marks a recipe run folder (``uav_mujoco.agents.recipe_run.RECIPE_FILE``)."""
+RECIPE_FLAGS = ("--recipe", "--cap-steps", "--run-dir", "--resume", "--no-progress", "--no-video")
+"""Flags that may go with --recipe; the recipe sets everything else."""
+
+
+def set_threads(value: int | str) -> None:
+    """Torch's thread count for the whole run: fixed, or the load-following governor for 'auto'."""
     import torch
 
     from uav_mujoco.agents import threads as torch_threads
 
-    if threads is None:  # a team of 2 threads waits on a preempted one next to any busy process: 1 then
+    count = parse_threads(str(value))
+    if count is None:  # a team of 2 threads waits on a preempted one next to any busy process: 1 then
         governor = torch_threads.ThreadGovernor(min(2, os.cpu_count() or 1))
         torch_threads.install(governor)
         print(f"torch threads: auto, {governor.threads} (other processes' load {governor.others:.2f})", flush=True)
     else:
-        torch.set_num_threads(threads)
-    from uav_mujoco.agents.curriculum import run_curriculum
+        torch.set_num_threads(count)
+        print(f"torch threads: {count}", flush=True)
+
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def recipe_source(path: Path) -> str:
+    """How a policy.json names its recipe: the path inside this repository, else the file's name (never a
+    machine's absolute path)."""
+    try:
+        return path.resolve().relative_to(ROOT).as_posix()
+    except ValueError:
+        return path.name
+
+
+def recipe_main(args: argparse.Namespace, argv: list[str], p: argparse.ArgumentParser) -> int:
+    """--recipe FILE (a new run) or --resume RUN of a recipe run."""
+    from uav_mujoco.agents.recipe import load_recipe, parse_recipe
+    from uav_mujoco.agents.recipe_run import run_recipe
+    from uav_mujoco.agents.run_state import RunFolderError
+    from uav_mujoco.errors import ConfigError
+
+    others = [f for f in given_flags(argv) if f not in RECIPE_FLAGS]
+    if others:
+        p.error(
+            f"{', '.join(others)} cannot go with a recipe run: the recipe sets them; allowed: {', '.join(RECIPE_FLAGS)}"
+        )
+    try:
+        if args.resume is not None:
+            if args.recipe is not None or args.cap_steps is not None:
+                p.error("--resume RUN continues a recipe run as stored: give it without --recipe and --cap-steps")
+            run_dir = args.resume
+            record = json.loads((run_dir / "recipe.json").read_text())
+            text, source = (run_dir / RECIPE_FILE).read_text(), record["path"]
+            recipe = parse_recipe(text, record["name"])
+            if record.get("cap_steps") is not None:
+                recipe = recipe.capped(int(record["cap_steps"]))
+        else:
+            recipe, text = load_recipe(args.recipe), args.recipe.read_text()
+            source = recipe_source(args.recipe)
+            if args.cap_steps is not None:
+                recipe = recipe.capped(args.cap_steps)
+            run_dir = new_run_dir(args.run_dir, p)
+    except ConfigError as error:
+        p.error(str(error))
+    set_threads(recipe.torch_threads)
+    print(f"recipe {recipe.name} ({len(recipe.phases)} phases) in run folder: {run_dir}", flush=True)
+    try:
+        folder = run_recipe(recipe, text, run_dir, source, progress_bar=not args.no_progress)
+    except (RunFolderError, ConfigError) as error:
+        p.error(str(error))
+    meta = json.loads((folder / "policy.json").read_text())
+    print(
+        f"\nrecipe {recipe.name}: {meta['timesteps']:,} env steps in {meta['wall_time_s'] / 60:.1f} min; "
+        f"policy folder {folder}",
+        flush=True,
+    )
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    p = parser()
+    args = p.parse_args(argv)  # before the heavy imports: --help stays fast
+    tune_malloc()  # before torch is imported
+    if args.recipe is not None or (args.resume is not None and (args.resume / RECIPE_FILE).exists()):
+        return recipe_main(args, argv, p)
+    if args.cap_steps is not None:
+        p.error("--cap-steps goes with --recipe only")
+    try:
+        parse_threads(args.torch_threads)
+    except ValueError as error:
+        p.error(str(error))
     from uav_mujoco.agents.run_state import RunFolderError
     from uav_mujoco.errors import ConfigError
 
@@ -290,6 +419,9 @@ def main(argv: list[str] | None = None) -> int:
     else:
         config = build_config(args, p)
         run_dir = new_run_dir(args.run_dir, p)
+    set_threads(config.torch_threads)
+    from uav_mujoco.agents.curriculum import run_curriculum
+
     command = shlex.join(["python", "training/run_curriculum.py", *argv])
     print(f"run folder: {run_dir}", flush=True)
     try:
@@ -303,6 +435,10 @@ def main(argv: list[str] | None = None) -> int:
         f"results in {run_dir}):\n{results_table(results)}",
         flush=True,
     )
+    if not args.no_compare:
+        from uav_mujoco.agents.comparison import comparison_table
+
+        print(comparison_table(config, run_dir, results), flush=True)
     return 0
 
 

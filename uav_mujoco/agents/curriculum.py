@@ -46,6 +46,7 @@ from .plots import plot_curves, plot_run
 from .presets import ALGORITHMS, DEFAULT_CONV2_PADDING, load_preset, merge
 from .reporting import Reporter, stage_label, stage_line
 from .run_state import Progress, RunFolderError
+from .seeds import STAGE_SEED_STRIDE
 
 
 @dataclass(frozen=True)
@@ -55,6 +56,9 @@ class RunConfig:
     algorithms: tuple[str, ...] = ("ppo",)
     stages: tuple[str, ...] = ("perm1", "perm2", "perm3", "perm4", "perm5", "perm6")
     steps_per_stage: int = 100_000
+    algorithm_steps: dict[str, int] = field(default_factory=dict)
+    """Per-algorithm stage budgets that replace ``steps_per_stage`` for the algorithms they name (PPO needs
+    about five times DQN's steps on permutation 1)."""
     advance_threshold: float | None = None
     """Leave a stage early once the evaluation success rate reaches this (None: fixed budget)."""
     start_stage: int = 1
@@ -73,6 +77,10 @@ class RunConfig:
     init_from: str | None = None
     """A saved model (zip or policy folder) whose weights start the first stage instead of new ones: a
     rehearsal stage (``perm2+perm6``) after a finished curriculum, or a curriculum continued elsewhere."""
+    torch_threads: int | str = 1
+    """Torch's CPU threads for the whole run. A fixed count makes the run a function of its config and seed
+    (floating-point sums depend on the thread count); ``"auto"`` follows the machine's load
+    (``threads.ThreadGovernor``) and gives that up."""
 
     def __post_init__(self) -> None:
         if not self.algorithms:
@@ -96,8 +104,25 @@ class RunConfig:
             raise ConfigError(f"vec={self.vec!r} is invalid: must be 'dummy' or 'subproc'")
         if self.n_envs is not None and (not isinstance(self.n_envs, int) or self.n_envs < 1):
             raise ConfigError(f"n_envs={self.n_envs!r} is invalid: must be an integer >= 1")
+        for a, steps in self.algorithm_steps.items():
+            if a not in ALGORITHMS:
+                raise ConfigError(f"algorithm_steps key {a!r} is invalid: must be one of {', '.join(ALGORITHMS)}")
+            if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
+                raise ConfigError(f"algorithm_steps[{a!r}]={steps!r} is invalid: must be an integer >= 1")
+        from .seeds import check_training_seed
+        from .threads import parse_threads
+
+        check_training_seed(self.seed)
+        try:
+            parse_threads(str(self.torch_threads))
+        except ValueError as error:
+            raise ConfigError(str(error).replace("--torch-threads", "torch_threads")) from None
         if self.init_from is not None:
             self._check_init_from(self.init_from)
+
+    def budget(self, algorithm: str) -> int:
+        """Env steps per stage for ``algorithm``."""
+        return self.algorithm_steps.get(algorithm, self.steps_per_stage)
 
     def _check_init_from(self, source: str) -> None:
         if len(self.algorithms) != 1:
@@ -228,7 +253,7 @@ class AlgorithmRun:
         if row["success_rate"] > best.get(str(k), -1.0):
             best[str(k)] = row["success_rate"]
             save_model(model, self.stage_dir(k) / "best_model.zip", venv)
-        self.reporter.evaluation(self.label(k), row, self.config.steps_per_stage, best[str(k)])
+        self.reporter.evaluation(self.label(k), row, self.config.budget(self.algorithm), best[str(k)])
 
     def label(self, k: int) -> str:
         return stage_label(self.algorithm, self.config.stages[k], k, len(self.config.stages))
@@ -316,18 +341,19 @@ class AlgorithmRun:
 
     def _run_stage(self, k: int, first: int) -> None:
         cfg, perm = self.config, self.config.stages[k]
-        venv = make_vec_env(perm, self.preset, cfg.seed + 7919 * k, cfg.n_envs, cfg.vec)
+        venv = make_vec_env(perm, self.preset, cfg.seed + STAGE_SEED_STRIDE * k, cfg.n_envs, cfg.vec)
         model, stage_start = self._start_model(k, venv)
         self._set_schedule(model, k, first)
         self.progress.clean_after_resume()
         if cfg.freeze_extractor and k > first:
             freeze_extractor(model)
         model.set_logger(configure(str(self.folder / "logs" / self.stage_dir(k).name), ["csv", "tensorboard"]))
-        remaining = cfg.steps_per_stage - (model.num_timesteps - stage_start)
+        budget = cfg.budget(self.algorithm)
+        remaining = budget - (model.num_timesteps - stage_start)
         callback = StageCallback(self, k, perm, stage_start)
         wall_start = self.progress.wall_time()
         if remaining > 0 and not self.threshold_reached(k):
-            self.reporter.start_stage(self.label(k), cfg.steps_per_stage, model.num_timesteps - stage_start)
+            self.reporter.start_stage(self.label(k), budget, model.num_timesteps - stage_start)
             model.learn(
                 total_timesteps=remaining,
                 reset_num_timesteps=False,

@@ -13,9 +13,10 @@ import gymnasium as gym
 import numpy as np
 
 from ..policies import fly_episode, outcome
+from .seeds import TRAINER_EVAL_START
 
-EVAL_SEED_BASE = 1_000_000
-"""Evaluation episodes use seeds EVAL_SEED_BASE + i, never used for training (training seeds are small)."""
+EVAL_SEED_BASE = TRAINER_EVAL_START
+"""The trainer's evaluation episodes are seeds EVAL_SEED_BASE + i, in the validation range (``seeds``)."""
 
 
 @dataclass(frozen=True)

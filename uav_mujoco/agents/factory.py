@@ -21,6 +21,7 @@ from .collision_replay import CollisionReplayBuffer
 from .extractor import VoxelExtractor
 from .occupancy_penalty import occupied_share
 from .presets import DEFAULT_CONV2_PADDING, preset_reward
+from .seeds import ENV_SEED_STRIDE
 
 
 class DDPGTwoRates(DDPG):
@@ -174,7 +175,7 @@ def make_vec_env(
 ) -> VecEnv:
     """Training envs of a permutation (VecNormalize on the reward where the preset asks, as for PPO)."""
     n = n_envs or preset["n_envs"]
-    fns = [env_factory(permutation, preset, seed + 1000 * i) for i in range(n)]
+    fns = [env_factory(permutation, preset, seed + ENV_SEED_STRIDE * i) for i in range(n)]
     venv: VecEnv = SubprocVecEnv(fns) if vec == "subproc" and n > 1 else DummyVecEnv(fns)
     venv.seed(seed)
     if preset.get("vec_normalize"):
