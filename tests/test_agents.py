@@ -127,6 +127,7 @@ def _run(tmp_path: Path, algorithm: str, *extra: str, video: bool = False) -> su
         "--eval-episodes",
         "2",
         "--no-progress",
+        "--no-compare",
         "--run-dir",
         str(tmp_path / "run"),
         *TINY[algorithm],
@@ -215,6 +216,7 @@ def test_resume_after_kill_does_not_redo_finished_stages(tmp_path):
         "--eval-episodes",
         "2",
         "--no-progress",
+        "--no-compare",
         "--no-video",
         "--run-dir",
         str(run_dir),
@@ -410,21 +412,6 @@ def test_tuned_presets_change_only_what_they_list():
     assert stage_gradient_steps(load_preset("ppo", "tuned"), True) is None
     with pytest.raises(ConfigError, match="preset='fast' is invalid: must be one of paper, tuned"):
         load_preset("ppo", "fast")
-
-
-def test_the_main_job_default_is_a_valid_documented_config():
-    sys.path.insert(0, str(SCRIPT.parent))
-    try:
-        import run_curriculum
-    finally:
-        sys.path.pop(0)
-    p = run_curriculum.parser()
-    config = run_curriculum.build_config(p.parse_args(run_curriculum.DEFAULT_ARGS), p)
-    assert config.algorithms == ("ppo", "dqn", "ddpg") and config.stages == ("perm1", "perm2")
-    assert config.steps_per_stage == 12_000 and config.advance_threshold == 0.9
-    for algorithm in config.algorithms:
-        preset = config.preset(algorithm)
-        assert preset["variant"] == "tuned" and preset["map_channels"] == ["occupancy", "visited"]
 
 
 def test_ddpg_shared_extractor_is_trained_by_the_critic_alone(tmp_path):

@@ -112,6 +112,7 @@ def _curriculum(tmp_path: Path, name: str, stages: str, *extra: str) -> subproce
         "--eval-episodes",
         "3",
         "--no-progress",
+        "--no-compare",
         "--no-video",
         "--torch-threads",
         "1",

@@ -193,6 +193,7 @@ TINY_ARGS = [
     "--eval-episodes",
     "1",
     "--no-progress",
+    "--no-compare",
     "--no-video",
     "--set",
     "dqn.hyperparameters.learning_starts=50",

@@ -1,12 +1,14 @@
-"""Evaluate saved models and baseline policies on Table III permutations; one table, JSON and CSV.
+"""Evaluate trained policies and baselines on Table III permutations; one table, JSON and CSV.
 
-    python training/evaluate.py --model results/policies/dqn --baselines greedy,astar \\
-        --permutations perm2,perm6 --episodes 100 --seed-start 5000000
+    python training/evaluate.py --model dqn --baselines greedy,astar --permutations perm2,perm6 --episodes 100
+    python training/evaluate.py --model ppo --model dqn --model ddpg --split test --episodes 300 --permutations all
 
-Deterministic actions; episode seeds are seed-start + i, the same for every policy, so the rows compare
-the same episodes. Success, static and dynamic collision rate, timeout rate, mean flown path length,
-SPL (failures count 0) and mean steps per episode. Use seeds disjoint from training (small seeds) and
-from the trainer's evaluation (10^6 + i): the default 5,000,000 is.
+Deterministic actions; episode i is seed start + i, the same for every policy, so the rows compare the
+same episodes. --split validation (the default, seeds 5,000,000 + i) is for every comparison used to
+choose settings, checkpoints or policies; --split test (50,000,000 + i) only to report the committed
+policies (uav_mujoco/agents/seeds.py); --seed-start N for anything else. Success with its 95 % Wilson
+interval, static and dynamic collision rate, timeout rate, mean flown path length, SPL (failures count 0)
+and mean steps per episode.
 """
 
 from __future__ import annotations
@@ -22,7 +24,6 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-DEFAULT_SEED_START = 5_000_000
 BASELINE_NAMES = ("astar", "local-astar", "greedy", "random")
 PERMUTATION_NAMES = ("perm1", "perm2", "perm3", "perm4", "perm5", "perm6", "complex")
 COLUMNS = (
@@ -30,6 +31,8 @@ COLUMNS = (
     "permutation",
     "episodes",
     "success_rate",
+    "success_ci95_low",
+    "success_ci95_high",
     "static_collision_rate",
     "dynamic_collision_rate",
     "timeout_rate",
@@ -54,16 +57,20 @@ def _list(value: str, allowed: tuple[str, ...], flag: str) -> list[str]:
 
 def parser() -> argparse.ArgumentParser:
     from uav_mujoco.actions import MODE_NAMES
+    from uav_mujoco.agents.seeds import SPLIT_START
 
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    class Formatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
+        pass
+
+    p = argparse.ArgumentParser(prog="evaluate.py", description=__doc__, formatter_class=Formatter)
     p.add_argument(
         "--model",
         action="append",
         default=[],
-        metavar="PATH",
-        help="a model .zip or a policy folder (repeatable); its VecNormalize statistics load with it",
+        metavar="POLICY",
+        help="ppo, dqn or ddpg (the committed policies), a policy folder or a model .zip (repeatable); "
+        "each flies the env it was trained for",
     )
-    p.add_argument("--algo", choices=("ppo", "dqn", "ddpg"), help="algorithm of --model (default: inferred)")
     p.add_argument(
         "--baselines", default="", metavar="LIST", help=f"comma-separated baselines: {', '.join(BASELINE_NAMES)}"
     )
@@ -73,15 +80,23 @@ def parser() -> argparse.ArgumentParser:
         metavar="LIST",
         help=f"comma-separated: {', '.join(PERMUTATION_NAMES)} or all",
     )
-    p.add_argument("--episodes", type=int, default=100)
-    p.add_argument("--seed-start", type=int, default=DEFAULT_SEED_START)
+    p.add_argument("--episodes", type=int, default=100, help="episodes per policy and permutation")
+    p.add_argument(
+        "--split",
+        choices=tuple(SPLIT_START),
+        default=None,
+        help="episode seeds: "
+        + ", ".join(f"{k} {v:,} + i" for k, v in SPLIT_START.items())
+        + "; validation unless --seed-start is given",
+    )
+    p.add_argument("--seed-start", type=int, default=None, help="first episode seed instead of --split's")
     p.add_argument(
         "--action-mode",
         choices=MODE_NAMES,
         default="discrete",
         help="action mode for the baselines (models use their own)",
     )
-    p.add_argument("--out", type=Path, help="write OUT.json and OUT.csv (default: print only)")
+    p.add_argument("--out", type=Path, help="write OUT.json and OUT.csv (None: print only)")
     return p
 
 
@@ -97,33 +112,39 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         p.error("nothing to evaluate: give --model PATH and/or --baselines LIST")
     if args.episodes < 1:
         p.error(f"--episodes={args.episodes} is invalid: must be >= 1")
-    if args.seed_start < 0:
+    from uav_mujoco.agents.pretrained import COMMITTED
+    from uav_mujoco.agents.seeds import split_of, split_start
+
+    if args.seed_start is not None and args.split is not None:
+        p.error("--split and --seed-start both choose the episode seeds: give one of them")
+    if args.seed_start is None:
+        args.split = args.split or "validation"
+        args.seed_start = split_start(args.split)
+    elif args.seed_start < 0:
         p.error(f"--seed-start={args.seed_start} is invalid: must be >= 0")
-    if args.algo and len(args.model) > 1:
-        p.error("--algo applies to one --model; give models whose algorithm can be inferred")
+    else:
+        args.split = split_of(args.seed_start)
     for path in args.model:
-        if not Path(path).exists():
-            p.error(f"--model={path!r} is invalid: no such file or folder")
+        if path not in COMMITTED and not Path(path).exists():
+            p.error(f"--model={path!r} is invalid: give {', '.join(COMMITTED)} or an existing policy folder or zip")
     return args
 
 
 def policies(args):
     """(name, factory(permutation) -> (env, policy, on_start)) for every model and baseline asked for."""
-    from uav_mujoco.agents.evaluation import model_policy
-    from uav_mujoco.agents.loading import load_model
+    from uav_mujoco.agents.pretrained import load_policy
     from uav_mujoco.baselines import make_baseline
     from uav_mujoco.nav_env import make_env
 
     out = []
-    for path in args.model:
-        loaded = load_model(path, args.algo)  # once per model, not per permutation
+    for source in args.model:
+        trained = load_policy(source)  # once per policy, not per permutation
 
-        def factory(permutation, loaded=loaded):
-            return loaded.make_env(permutation), model_policy(loaded.model, loaded.vec_normalize), None
+        def factory(permutation, trained=trained):
+            return trained.make_env(permutation), trained.predict, None
 
         # a policy folder by its name, a zip by its folder and stem (runs hold many best_model.zip)
-        name = Path(path).name if Path(path).is_dir() else f"{loaded.path.parent.name}/{loaded.path.stem}"
-        out.append((name, factory))
+        out.append((trained.name, factory))
     for name in args.baselines:
 
         def factory(permutation, name=name):
@@ -136,7 +157,7 @@ def policies(args):
 
 
 def run(args) -> list[dict]:
-    from uav_mujoco.agents.evaluation import evaluate
+    from uav_mujoco.agents.evaluation import evaluate, wilson_interval
 
     rows = []
     for name, factory in policies(args):
@@ -144,9 +165,21 @@ def run(args) -> list[dict]:
             env, policy, on_start = factory(permutation)
             result = evaluate(policy, env, args.episodes, args.seed_start, on_start)
             env.close()
-            row = {"policy": name, "permutation": permutation, **result.as_dict()}
+            low, high = wilson_interval(round(result.success_rate * result.episodes), result.episodes)
+            row = {
+                "policy": name,
+                "permutation": permutation,
+                "split": args.split,
+                **result.as_dict(),
+                "success_ci95_low": low,
+                "success_ci95_high": high,
+            }
             rows.append(row)
-            print(f"  {name:<16} {permutation:<8} success {row['success_rate']:.2f}  SPL {row['spl']:.2f}", flush=True)
+            print(
+                f"  {name:<16} {permutation:<8} success {row['success_rate']:.2f} [{low:.2f}, {high:.2f}]  "
+                f"SPL {row['spl']:.2f}",
+                flush=True,
+            )
     return rows
 
 
@@ -162,7 +195,12 @@ def table(rows: list[dict]) -> str:
 def write(rows: list[dict], out: Path, args) -> None:
     from uav_mujoco.atomic import write_bytes_atomic
 
-    meta = {"episodes": args.episodes, "seed_start": args.seed_start, "command": " ".join(sys.argv)}
+    meta = {
+        "episodes": args.episodes,
+        "split": args.split,
+        "seed_start": args.seed_start,
+        "command": " ".join(["python", "training/evaluate.py", *sys.argv[1:]]),
+    }
     write_bytes_atomic(out.with_suffix(".json"), json.dumps({"meta": meta, "rows": rows}, indent=2).encode())
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
@@ -175,7 +213,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     try:
         rows = run(args)
-    except ValueError as error:  # a model that cannot be read or does not fit
+    except ValueError as error:  # a policy that cannot be read or does not fit (ConfigError included)
         print(f"error: {error}", file=sys.stderr)
         return 2
     print(table(rows))

@@ -1,7 +1,7 @@
 """Record evaluation videos of a trained SB3 model or a baseline policy, smooth and captioned.
 
     python training/record.py --policy astar --permutation perm4 --episodes 3
-    python training/record.py --model results/policies/dqn --permutation perm6 --gif
+    python training/record.py --model dqn --permutation perm6 --gif           # a committed policy
     python training/record.py --model results/policies/ppo --permutation perm6 --episodes 4 --grid
     python training/record.py --model results/policies/dqn --compare astar --permutation perm4
     python training/record.py --policy random --camera overview --fps 0        # one frame per step
@@ -29,8 +29,9 @@ def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="record.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    p.add_argument("--model", type=Path, help="an SB3 .zip saved by run_curriculum.py, or a policy folder")
-    p.add_argument("--algo", choices=("ppo", "dqn", "ddpg"), help="the model's algorithm (default: inferred)")
+    p.add_argument(
+        "--model", help="a trained policy: ppo, dqn or ddpg (the committed ones), a policy folder, or a model .zip"
+    )
     p.add_argument("--policy", choices=BASELINES, default="astar", help="baseline used when no --model is given")
     p.add_argument(
         "--compare",
@@ -57,12 +58,12 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
-def _policy(p: argparse.ArgumentParser, source: str | Path, algorithm: str | None, permutation: str, seed: int):
-    """(env, policy, on_start, name) of a model path or a baseline name; an unreadable model is a CLI error."""
+def _policy(p: argparse.ArgumentParser, source: str | Path, permutation: str, seed: int):
+    """(env, policy, on_start, name) of a trained policy or a baseline name; a bad one is a CLI error."""
     from uav_mujoco.agents.evaluation import flight
 
     try:
-        return flight(source, permutation, algorithm, seed)
+        return flight(source, permutation, seed)
     except ValueError as error:
         p.error(str(error))
 
@@ -72,11 +73,15 @@ def main(argv: list[str] | None = None) -> int:
 
     p = parser()
     args = p.parse_args(argv)
-    if args.model is not None and not args.model.exists():
-        p.error(f"--model {args.model} does not exist")
-    if args.compare is not None and args.compare not in BASELINES and not Path(args.compare).exists():
+    from uav_mujoco.agents.pretrained import COMMITTED
+
+    if args.model is not None and args.model not in COMMITTED and not Path(args.model).exists():
+        p.error(f"--model {args.model!r} is invalid: give {', '.join(COMMITTED)} or an existing policy folder or zip")
+    known = (*BASELINES, *COMMITTED)
+    if args.compare is not None and args.compare not in known and not Path(args.compare).exists():
         p.error(
-            f"--compare={args.compare!r} is invalid: give a baseline ({', '.join(BASELINES)}) or an existing model path"
+            f"--compare={args.compare!r} is invalid: give a baseline ({', '.join(BASELINES)}), a committed policy "
+            f"({', '.join(COMMITTED)}) or an existing model path"
         )
     if args.episodes < 1:
         p.error(f"--episodes={args.episodes} is invalid: must be >= 1")
@@ -95,10 +100,10 @@ def main(argv: list[str] | None = None) -> int:
     overlays = Overlays(
         voxels=not args.no_voxels, astar=args.astar_overlay, voxel_style="wire" if args.wire_voxels else "translucent"
     )
-    sources = [(args.model, args.algo) if args.model is not None else (args.policy, None)]
+    sources = [args.model if args.model is not None else args.policy]
     if args.compare is not None:
-        sources.append((args.compare, None))
-    flights = [_policy(p, source, algo, args.permutation, args.seed) for source, algo in sources]
+        sources.append(args.compare)
+    flights = [_policy(p, source, args.permutation, args.seed) for source in sources]
     names = [name for *_, name in flights]
     name = args.name or "_vs_".join(f"{n}" for n in names) + f"_{args.permutation}"
     videos: list[list[list]] = [[] for _ in flights]  # per policy, per episode: frames

@@ -190,7 +190,8 @@ def build_config(args: argparse.Namespace, p: argparse.ArgumentParser):
         presets = resolve_presets(algorithms, changes_all, changes_by_algo, args.preset)
         try:
             steps, per_algorithm = parse_steps(args.steps_per_stage)
-        except argparse.ArgumentTypeError as error:
+            count = parse_threads(args.torch_threads)
+        except (argparse.ArgumentTypeError, ValueError) as error:
             p.error(str(error))
         return RunConfig(
             algorithms=tuple(algorithms),
@@ -208,7 +209,7 @@ def build_config(args: argparse.Namespace, p: argparse.ArgumentParser):
             presets=presets,
             record_video=not args.no_video,
             init_from=args.init_from,
-            torch_threads=args.torch_threads,
+            torch_threads="auto" if count is None else count,
         )
     except (ConfigError, tomllib.TOMLDecodeError) as error:
         p.error(str(error))

@@ -41,6 +41,15 @@ def _register() -> None:
 
 _register()
 
+
+def load_policy(source):
+    """A trained policy and the env it flies: ``load_policy("dqn").make_env("perm6")`` (a committed policy
+    by name, a policy folder or a model zip; ``uav_mujoco.agents.pretrained``). Needs the ``train`` extra."""
+    from .agents.pretrained import load_policy as load
+
+    return load(source)
+
+
 __all__ = [
     "ENV_IDS",
     "PERMUTATIONS",
@@ -57,5 +66,6 @@ __all__ = [
     "UavNavEnv",
     "VoxelSensor",
     "build_scene",
+    "load_policy",
     "permutation_config",
 ]

@@ -90,16 +90,28 @@ def model_policy(model, vec_normalize=None) -> Callable[[dict], np.ndarray]:
     return act
 
 
-def flight(source, permutation: str, algorithm: str | None = None, seed: int = 0) -> tuple:
-    """(env, policy, on_start, name) for a baseline name (``baselines.BASELINES``) or a saved model (a zip or
-    a policy folder, flown in the env it was trained in); ValueError names an unreadable model."""
+def flight(source, permutation: str, seed: int = 0) -> tuple:
+    """(env, policy, on_start, name) for a baseline name (``baselines.BASELINES``) or a trained policy
+    (``pretrained.load_policy``: a committed name, a policy folder or a zip, flown in the env it was
+    trained in); ValueError names an unreadable one."""
     from ..baselines import BASELINES, make_baseline
     from ..nav_env import make_env
-    from .loading import load_model
+    from .pretrained import load_policy
 
     if str(source) in BASELINES:
         env = make_env(permutation)
         policy = make_baseline(str(source), env, seed=seed)
         return env, policy, policy.reset, str(source)
-    loaded = load_model(source, algorithm)
-    return loaded.make_env(permutation), model_policy(loaded.model, loaded.vec_normalize), None, loaded.algorithm
+    trained = load_policy(source)
+    return trained.make_env(permutation), trained.predict, None, trained.algorithm
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """The Wilson score interval of a success rate (95 % for z = 1.96): valid near 0 and 1, unlike the
+    normal approximation."""
+    if n <= 0:
+        return float("nan"), float("nan")
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return float(max(0.0, centre - half)), float(min(1.0, centre + half))

@@ -80,17 +80,25 @@ class LoadedModel:
     path: Path
     meta: dict
 
-    def make_env(self, permutation: str):
+    def make_env(self, permutation: str, **env_kwargs):
         """The env this model flies: its algorithm's reward and action mode, its map channels and the
-        EnvConfig fields of its preset's ``env`` table, as saved with it. ValueError when that env's
+        EnvConfig fields of its preset's ``env`` table, as saved with it; ``env_kwargs`` change other
+        EnvConfig fields (``max_episode_steps``, ``observe_velocity`` ...). ValueError when that env's
         observations are not the model's (a zip moved out of its run folder lost its settings)."""
-        env = _model_env(permutation, self.algorithm, self.meta)
+        fixed = sorted(set(env_kwargs) & {"reward", "action_mode", "map", "scene", "preset"})
+        if fixed:
+            raise ValueError(
+                f"make_env({fixed[0]}=...) is invalid: a policy flies the {fixed[0]} it was trained with "
+                f"(its policy.json); change other EnvConfig fields only"
+            )
+        meta = {**self.meta, "env": {**self.meta.get("env", {}), **env_kwargs}}
+        env = _model_env(permutation, self.algorithm, meta)
         expected = getattr(self.model, "observation_space", None)
         if expected is not None and env.observation_space != expected:
             env.close()
             raise ValueError(
                 f"model={str(self.path)!r} expects observations {expected}, but its saved settings "
-                f"(map_channels={self.meta.get('map_channels')}, env={self.meta.get('env', {})}) give "
+                f"(map_channels={self.meta.get('map_channels')}, env={meta['env']}) give "
                 f"{env.observation_space}: keep the model inside its run folder (whose config.json holds "
                 f"them) or export it with training/export_policy.py into a policy folder"
             )

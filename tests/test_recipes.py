@@ -1,0 +1,303 @@
+"""Recipes, the seed protocol, the main job's defaults and policies that load with their env."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from uav_mujoco.agents import seeds  # noqa: E402
+from uav_mujoco.agents.curriculum import RunConfig  # noqa: E402
+from uav_mujoco.agents.recipe import load_recipe, parse_recipe  # noqa: E402
+from uav_mujoco.errors import ConfigError  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+SCRIPT = ROOT / "training" / "run_curriculum.py"
+RECIPES = ROOT / "training" / "recipes"
+COMMITTED = ("ppo", "dqn", "ddpg")
+
+MINIMAL = """
+algorithm = "dqn"
+[[phase]]
+name = "curriculum"
+stages = ["perm1"]
+steps_per_stage = 100
+"""
+
+
+def _cli(*args: str, cwd: Path, timeout: float = 900) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, str(SCRIPT), *args], cwd=cwd, capture_output=True, text=True, timeout=timeout
+    )
+
+
+def _strings(value) -> list[str]:
+    if isinstance(value, dict):
+        return [s for v in value.values() for s in _strings(v)]
+    if isinstance(value, list):
+        return [s for v in value for s in _strings(v)]
+    return [value] if isinstance(value, str) else []
+
+
+def test_every_committed_recipe_loads_with_all_its_phases_checked():
+    for name in COMMITTED:
+        recipe = load_recipe(RECIPES / f"{name}.toml")
+        assert recipe.algorithm == name and recipe.torch_threads == 1 and recipe.seed == 0
+        configs = [recipe.run_config(k) for k in range(len(recipe.phases))]
+        assert all(c.algorithms == (name,) and c.torch_threads == 1 for c in configs)
+        assert configs[0].stages[0] == "perm1"  # every recipe starts with the curriculum from new weights
+    dqn = load_recipe(RECIPES / "dqn.toml")
+    last = dqn.preset(len(dqn.phases) - 1)
+    assert last["reward_scales"] == {"step": -0.2} and last["hyperparameters"]["exploration_final_eps"] == 0.05
+    assert dqn.preset(0)["reward_scales"] == {} and dqn.preset(0)["map_channels"] == ["occupancy", "visited"]
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        (MINIMAL + "learning_rate = 1\n", "recipe 'r' key 'learning_rate' is invalid: valid keys are algorithm"),
+        (MINIMAL.replace('algorithm = "dqn"', 'algorithm = "sac"'), "algorithm='sac' is invalid: must be one of"),
+        (MINIMAL.replace('"perm1"', '"perm9"'), "recipe 'r' phase 'curriculum': stage 'perm9' is invalid"),
+        (MINIMAL + "stepz = 3\n", "recipe 'r' phase 1 key 'stepz' is invalid: valid keys are name, stages"),
+        (MINIMAL.replace("steps_per_stage = 100", ""), "recipe 'r' phase 1 needs 'steps_per_stage'"),
+        (MINIMAL + "[phase.overrides]\nlearning_rat = 1\n", "key 'learning_rat' is invalid: valid keys are"),
+        (
+            MINIMAL + "[phase.overrides]\nhyperparameters = { gama = 0.9 }\n",
+            "overrides hyperparameters key 'gama' is invalid",
+        ),
+        ('algorithm = "ppo"\n', "recipe 'r' has no [[phase]]: give at least one"),
+        (MINIMAL + MINIMAL.split("\n", 2)[2], "phase name 'curriculum' is used twice"),
+        (MINIMAL.replace('algorithm = "dqn"', 'algorithm = "dqn"\nseed = 5000000'), "seed=5000000 is invalid"),
+        (MINIMAL.replace('algorithm = "dqn"', 'algorithm = "dqn"\ntorch_threads = 0'), "torch_threads=0 is invalid"),
+        ("algorithm = [", "recipe 'r' is not valid TOML"),
+    ],
+)
+def test_bad_recipes_are_refused_naming_the_key_before_anything_trains(text, message):
+    with pytest.raises(ConfigError) as error:
+        parse_recipe(text, "r")
+    assert message in str(error.value)
+
+
+def test_cli_recipe_errors_are_one_line_before_training(tmp_path):
+    missing = _cli("--recipe", str(RECIPES / "sac.toml"), cwd=tmp_path)
+    assert missing.returncode == 2 and "no such file; recipes in" in missing.stderr and "dqn, ppo" in missing.stderr
+    mixed = _cli("--recipe", str(RECIPES / "dqn.toml"), "--algo", "dqn", cwd=tmp_path)
+    assert mixed.returncode == 2 and "--algo cannot go with a recipe run" in mixed.stderr
+    assert "Traceback" not in missing.stderr + mixed.stderr and not (tmp_path / "runs").exists()
+
+
+def _smoke(name: str, tmp_path: Path, cap: int = 200) -> Path:
+    run = tmp_path / name
+    done = _cli(
+        "--recipe", str(RECIPES / f"{name}.toml"), "--cap-steps", str(cap), "--run-dir", str(run), "--no-progress",
+        cwd=tmp_path,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr[-3000:]
+    return run
+
+
+def _check_policy_record(run: Path, name: str) -> dict:
+    meta = json.loads((run / "policy" / "policy.json").read_text())
+    recipe = load_recipe(RECIPES / f"{name}.toml")
+    assert meta["recipe"] == f"training/recipes/{name}.toml" and meta["recipe_sha256"] == recipe.sha256
+    assert meta["algorithm"] == name and meta["seed"] == 0 and meta["torch_threads"] == 1
+    assert [p["name"] for p in meta["phases"]] == [p.name for p in recipe.phases]
+    assert meta["timesteps"] == meta["phases"][-1]["timesteps"] > 0
+    assert meta["wall_time_s"] == pytest.approx(sum(p["wall_time_s"] for p in meta["phases"]), abs=0.5)
+    assert set(meta["packages"]) >= {"python", "mujoco", "torch", "stable-baselines3"}
+    assert not [s for s in _strings(meta) if s.startswith("/") or "tmp" in s.split("/")], "machine paths"
+    return meta
+
+
+def test_a_recipe_runs_end_to_end_shortened_and_its_policy_loads_with_its_env(tmp_path):
+    from uav_mujoco.agents.pretrained import load_policy
+
+    run = _smoke("dqn", tmp_path)
+    meta = _check_policy_record(run, "dqn")
+    assert meta["cap_steps"] == 200 and meta["reward_scales"] == {"step": -0.2}
+    # each later phase started from the previous phase's final model: steps accumulate
+    steps = [p["timesteps"] for p in meta["phases"]]
+    assert steps == sorted(steps) and len(set(steps)) == len(steps)
+    policy = load_policy(run / "policy")
+    env = policy.make_env("perm6")
+    assert env.observation_space == policy.model.observation_space
+    obs, _ = env.reset(seed=seeds.SPLIT_START["test"])
+    obs, *_ = env.step(policy.predict(obs))
+    env.close()
+    again = _cli("--resume", str(run), "--no-progress", cwd=tmp_path)
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert "start:" not in again.stdout  # every phase complete: nothing trains again
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["ppo", "ddpg"])
+def test_the_other_recipes_run_end_to_end_shortened(tmp_path, name):
+    run = _smoke(name, tmp_path)
+    _check_policy_record(run, name)
+
+
+@pytest.mark.slow
+def test_an_interrupted_recipe_resumes_to_the_same_policy(tmp_path):
+    run = _smoke("dqn", tmp_path)
+    first = json.loads((run / "policy" / "policy.json").read_text())
+    import shutil
+
+    for folder in ("phase3_rehearsal_step_cost", "phase4_rehearsal_low_epsilon", "policy"):
+        shutil.rmtree(run / folder)  # as if killed after phase 2
+    resumed = _cli("--resume", str(run), "--no-progress", cwd=tmp_path)
+    assert resumed.returncode == 0, resumed.stderr[-2000:]
+    second = json.loads((run / "policy" / "policy.json").read_text())
+    assert [p["final_evaluation"] for p in second["phases"]] == [p["final_evaluation"] for p in first["phases"]]
+    assert second["timesteps"] == first["timesteps"]
+
+
+# -- the seed protocol ------------------------------------------------------------------------------
+def test_the_seed_ranges_are_disjoint_and_every_named_start_lies_in_its_own():
+    spans = [seeds.TRAINING, seeds.VALIDATION, seeds.TEST]
+    for a, b in zip(spans, spans[1:]):
+        assert a.stop <= b.start
+    assert seeds.split_of(seeds.TRAINER_EVAL_START) == "validation"
+    assert {name: seeds.split_of(start) for name, start in seeds.SPLIT_START.items()} == {
+        "validation": "validation",
+        "test": "test",
+    }
+    # the largest derived training seed of an allowed run stays in the training range
+    largest = seeds.MAX_RUN_SEED - 1 + 99 * seeds.STAGE_SEED_STRIDE + 15 * seeds.ENV_SEED_STRIDE
+    assert seeds.split_of(largest) == "training"
+    with pytest.raises(ConfigError, match="seed=50000000 is invalid: a run's seed must be an integer in"):
+        RunConfig(seed=50_000_000)
+    with pytest.raises(ConfigError, match="split='train' is invalid: must be one of validation, test"):
+        seeds.split_start("train")
+
+
+def test_evaluate_split_selects_the_documented_seeds(tmp_path):
+    script = ROOT / "training" / "evaluate.py"
+    out = tmp_path / "e"
+    args = ["--baselines", "greedy", "--permutations", "perm1", "--episodes", "2", "--out", str(out)]
+    done = subprocess.run([sys.executable, str(script), *args, "--split", "test"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    meta = json.loads(out.with_suffix(".json").read_text())["meta"]
+    assert (meta["split"], meta["seed_start"]) == ("test", 50_000_000)
+    row = next(csv.DictReader(out.with_suffix(".csv").open()))
+    assert float(row["success_ci95_low"]) <= float(row["success_rate"]) <= float(row["success_ci95_high"])
+    both = subprocess.run(
+        [sys.executable, str(script), *args, "--split", "test", "--seed-start", "7"], capture_output=True, text=True
+    )
+    assert both.returncode == 2 and "--split and --seed-start both choose the episode seeds" in both.stderr
+
+
+def test_wilson_interval_matches_hand_computed_values():
+    from uav_mujoco.agents.evaluation import wilson_interval
+
+    low, high = wilson_interval(81, 100)
+    assert (low, high) == pytest.approx((0.7222, 0.8749), abs=1e-4)
+    assert wilson_interval(0, 10)[0] == 0.0 and wilson_interval(10, 10)[1] == 1.0
+
+
+# -- the main job's defaults ------------------------------------------------------------------------
+def _script():
+    sys.path.insert(0, str(SCRIPT.parent))
+    try:
+        import run_curriculum
+    finally:
+        sys.path.pop(0)
+    return run_curriculum
+
+
+def test_the_main_job_is_argparses_defaults_and_a_seed_changes_only_the_seed():
+    script = _script()
+    p = script.parser()
+    main = script.build_config(p.parse_args([]), p)
+    assert main.algorithms == ("ppo", "dqn", "ddpg") and main.stages == ("perm1", "perm2")
+    assert [main.budget(a) for a in main.algorithms] == [60_000, 12_000, 12_000]
+    assert main.advance_threshold == 0.9 and main.torch_threads == 1
+    for algorithm in main.algorithms:
+        preset = main.preset(algorithm)
+        assert preset["variant"] == "tuned" and preset["map_channels"] == ["occupancy", "visited"]
+    seeded = script.build_config(p.parse_args(["--seed", "1"]), p)
+    differ = {k for k, v in asdict(main).items() if asdict(seeded)[k] != v}
+    assert differ == {"seed"}
+    help_text = p.format_help()
+    assert "(default: perm1,perm2)" in help_text and "(default: ppo=60000,dqn=12000,ddpg=12000)" in help_text
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--steps-per-stage", "sac=5"], "'sac' is not one of ppo, dqn, ddpg"),
+        (["--steps-per-stage", "0"], "--steps-per-stage='0' is invalid: give an integer >= 1"),
+        (["--cap-steps", "10"], "--cap-steps goes with --recipe only"),
+        (["--seed", "-1"], "seed=-1 is invalid"),
+    ],
+)
+def test_bad_main_job_flags_are_one_line_errors(tmp_path, args, message):
+    done = _cli(*args, cwd=tmp_path, timeout=120)
+    assert done.returncode == 2 and message in done.stderr and "Traceback" not in done.stderr
+
+
+@pytest.mark.slow
+def test_same_seed_and_default_threads_give_the_same_eval_csv_beside_a_busy_process(tmp_path):
+    args = ["--algo", "dqn", "--stages", "perm1", "--steps-per-stage", "1500", "--eval-freq", "500"]
+    args += ["--eval-episodes", "5", "--no-video", "--no-progress", "--no-compare"]
+    quiet = _cli(*args, "--run-dir", str(tmp_path / "a"), cwd=tmp_path)
+    busy = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        loaded = _cli(*args, "--run-dir", str(tmp_path / "b"), cwd=tmp_path)
+    finally:
+        busy.kill()
+    assert quiet.returncode == 0 and loaded.returncode == 0, loaded.stderr[-2000:]
+
+    def rows(run: str) -> list[dict]:
+        with (tmp_path / run / "dqn" / "eval.csv").open() as f:
+            return [{k: v for k, v in r.items() if k != "wall_time"} for r in csv.DictReader(f)]
+
+    assert len(rows("a")) == 3 and rows("a") == rows("b")
+    assert json.loads((tmp_path / "a" / "config.json").read_text())["torch_threads"] == 1
+
+
+# -- policies that load with their env --------------------------------------------------------------
+@pytest.mark.parametrize("name", COMMITTED)
+def test_each_committed_policy_loads_by_name_and_flies_its_own_env(name):
+    import uav_mujoco
+
+    policy = uav_mujoco.load_policy(name)
+    assert policy.algorithm == name
+    env = policy.make_env("perm6")
+    assert env.observation_space == policy.model.observation_space
+    obs, _ = env.reset(seed=seeds.SPLIT_START["validation"])
+    action = policy.predict(obs)
+    assert env.action_space.contains(np.asarray(action, dtype=env.action_space.dtype))
+    batch = {k: np.stack([v, v]) for k, v in obs.items()}
+    assert np.array_equal(policy.predict(batch)[0], action)  # a batch gives the same deterministic action
+    env.step(action)
+    env.close()
+    longer = policy.make_env("perm2", max_episode_steps=7)
+    assert longer.unwrapped.config.max_episode_steps == 7
+    longer.close()
+
+
+def test_load_policy_errors_list_what_is_valid(tmp_path):
+    from uav_mujoco.agents.pretrained import load_policy
+
+    with pytest.raises(ConfigError, match="policy='sac' is invalid: no such policy or file; give one of ppo, dqn"):
+        load_policy("sac")
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(ConfigError, match="the folder has no policy.json"):
+        load_policy(tmp_path / "empty")
+    with pytest.raises(ValueError, match=r"make_env\(reward=...\) is invalid: a policy flies the reward it was"):
+        load_policy("dqn").make_env("perm2", reward="ppo")
+
+
+def test_committed_policy_records_name_their_recipe_and_hold_no_machine_path():
+    for name in COMMITTED:
+        meta = json.loads((ROOT / "results" / "policies" / name / "policy.json").read_text())
+        assert meta["recipe"] == f"training/recipes/{name}.toml"
+        assert not [s for s in _strings(meta) if s.startswith("/") or "/tmp/" in s], name
