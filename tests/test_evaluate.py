@@ -175,7 +175,11 @@ CLIS = {"evaluate": evaluate_cli.parse_args, "probe": probe_cli.main}
         ),
         ("evaluate", [], "nothing to evaluate"),
         ("evaluate", ["--baselines", "greedy", "--episodes", "0"], "--episodes=0 is invalid"),
-        ("evaluate", ["--model", "no/such/model.zip"], "--model='no/such/model.zip' is invalid: no such file"),
+        (
+            "evaluate",
+            ["--model", "no/such/model.zip"],
+            "--model='no/such/model.zip' is invalid: give ppo, dqn, ddpg or an existing policy folder or zip",
+        ),
         ("probe", ["--model", "m", "--episodes", "0"], "--episodes=0 is invalid: must be >= 1"),
         ("probe", ["--model", "m", "--tail", "1"], "--tail=1 is invalid: must be >= 2"),
         ("probe", ["--model", "m", "--permutation", "perm9"], "invalid choice: 'perm9'"),

@@ -174,7 +174,7 @@ def test_init_from_is_checked_where_it_enters(tmp_path):
         RunConfig(algorithms=("ppo", "dqn"), init_from=source)
     with pytest.raises(ConfigError, match="no such file"):
         RunConfig(algorithms=("dqn",), init_from=str(tmp_path / "missing.zip"))
-    other = _curriculum(tmp_path, "b", "perm2", "--init-from", source, "--set", 'map_channels=["occupancy","visited"]')
+    other = _curriculum(tmp_path, "b", "perm2", "--init-from", source, "--map-channels", "occupancy")
     assert other.returncode == 2
     assert "does not fit this run's dqn envs (Observation spaces do not match" in other.stderr
     # its weights keep their own network: a preset asking for another one is refused, not ignored

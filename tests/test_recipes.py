@@ -54,6 +54,11 @@ def test_every_committed_recipe_loads_with_all_its_phases_checked():
         configs = [recipe.run_config(k) for k in range(len(recipe.phases))]
         assert all(c.algorithms == (name,) and c.torch_threads == 1 for c in configs)
         assert configs[0].stages[0] == "perm1"  # every recipe starts with the curriculum from new weights
+    for name in COMMITTED:  # the paper's own configuration, for the rows that compare
+        paper = load_recipe(RECIPES / f"{name}_paper.toml")
+        preset = paper.preset(0)
+        assert paper.variant == "paper" and preset["map_channels"] == ["occupancy"] and preset["reward_scales"] == {}
+        assert preset["action_mode"] == ("continuous" if name == "ddpg" else "discrete")
     dqn = load_recipe(RECIPES / "dqn.toml")
     last = dqn.preset(len(dqn.phases) - 1)
     assert last["reward_scales"] == {"step": -0.2} and last["hyperparameters"]["exploration_final_eps"] == 0.05
@@ -63,9 +68,12 @@ def test_every_committed_recipe_loads_with_all_its_phases_checked():
 @pytest.mark.parametrize(
     "text, message",
     [
-        (MINIMAL + "learning_rate = 1\n", "recipe 'r' key 'learning_rate' is invalid: valid keys are algorithm"),
+        ("learning_rate = 1\n" + MINIMAL, "recipe 'r' key 'learning_rate' is invalid: valid keys are algorithm"),
         (MINIMAL.replace('algorithm = "dqn"', 'algorithm = "sac"'), "algorithm='sac' is invalid: must be one of"),
-        (MINIMAL.replace('"perm1"', '"perm9"'), "recipe 'r' phase 'curriculum': stage 'perm9' is invalid"),
+        (
+            MINIMAL.replace('"perm1"', '"perm9"'),
+            "recipe 'r' phase 'curriculum': stage='perm9' is invalid: must be one of perm1",
+        ),
         (MINIMAL + "stepz = 3\n", "recipe 'r' phase 1 key 'stepz' is invalid: valid keys are name, stages"),
         (MINIMAL.replace("steps_per_stage = 100", ""), "recipe 'r' phase 1 needs 'steps_per_stage'"),
         (MINIMAL + "[phase.overrides]\nlearning_rat = 1\n", "key 'learning_rat' is invalid: valid keys are"),
@@ -88,7 +96,11 @@ def test_bad_recipes_are_refused_naming_the_key_before_anything_trains(text, mes
 
 def test_cli_recipe_errors_are_one_line_before_training(tmp_path):
     missing = _cli("--recipe", str(RECIPES / "sac.toml"), cwd=tmp_path)
-    assert missing.returncode == 2 and "no such file; recipes in" in missing.stderr and "dqn, ppo" in missing.stderr
+    assert (
+        missing.returncode == 2
+        and "no such file; recipes in" in missing.stderr
+        and "ddpg, ddpg_paper, dqn" in missing.stderr
+    )
     mixed = _cli("--recipe", str(RECIPES / "dqn.toml"), "--algo", "dqn", cwd=tmp_path)
     assert mixed.returncode == 2 and "--algo cannot go with a recipe run" in mixed.stderr
     assert "Traceback" not in missing.stderr + mixed.stderr and not (tmp_path / "runs").exists()
@@ -225,7 +237,7 @@ def test_the_main_job_is_argparses_defaults_and_a_seed_changes_only_the_seed():
     seeded = script.build_config(p.parse_args(["--seed", "1"]), p)
     differ = {k for k, v in asdict(main).items() if asdict(seeded)[k] != v}
     assert differ == {"seed"}
-    help_text = p.format_help()
+    help_text = " ".join(p.format_help().split())
     assert "(default: perm1,perm2)" in help_text and "(default: ppo=60000,dqn=12000,ddpg=12000)" in help_text
 
 
@@ -276,7 +288,8 @@ def test_each_committed_policy_loads_by_name_and_flies_its_own_env(name):
     action = policy.predict(obs)
     assert env.action_space.contains(np.asarray(action, dtype=env.action_space.dtype))
     batch = {k: np.stack([v, v]) for k, v in obs.items()}
-    assert np.array_equal(policy.predict(batch)[0], action)  # a batch gives the same deterministic action
+    # a batch gives the same deterministic action (up to float rounding of batched matrix products)
+    assert np.allclose(policy.predict(batch)[0], action, atol=1e-5)
     env.step(action)
     env.close()
     longer = policy.make_env("perm2", max_episode_steps=7)
