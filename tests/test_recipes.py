@@ -314,3 +314,20 @@ def test_committed_policy_records_name_their_recipe_and_hold_no_machine_path():
         meta = json.loads((ROOT / "results" / "policies" / name / "policy.json").read_text())
         assert meta["recipe"] == f"training/recipes/{name}.toml"
         assert not [s for s in _strings(meta) if s.startswith("/") or "/tmp/" in s], name
+
+
+def test_a_run_closes_with_its_models_beside_the_committed_policies_and_baselines(tmp_path):
+    args = ["--algo", "dqn", "--stages", "perm1", "--steps-per-stage", "200", "--eval-freq", "200"]
+    args += ["--eval-episodes", "2", "--no-video", "--no-progress", "--set", "dqn.hyperparameters.learning_starts=50"]
+    done = _cli(*args, "--run-dir", str(tmp_path / "run"), cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    rows = json.loads((tmp_path / "run" / "comparison.json").read_text())
+    names = [r["policy"] for r in rows]
+    assert names == ["this run: dqn", "committed: ppo", "committed: dqn", "committed: ddpg"] + [
+        "baseline: greedy",
+        "baseline: astar",
+    ]
+    assert rows[-1]["success_rate"] == 1.0  # A* on the empty map
+    levels = json.loads((tmp_path / "run" / "baselines.json").read_text())["perm1"]
+    assert rows[-2]["success_rate"] == levels["greedy"]["success_rate"]
+    assert "the same 2 evaluation episodes for every row" in done.stdout and "committed: ddpg" in done.stdout
