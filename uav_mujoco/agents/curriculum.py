@@ -46,7 +46,7 @@ from .plots import plot_curves, plot_run
 from .presets import ALGORITHMS, DEFAULT_CONV2_PADDING, load_preset, merge
 from .reporting import Reporter, stage_label, stage_line
 from .run_state import Progress, RunFolderError
-from .seeds import STAGE_SEED_STRIDE
+from .seeds import STAGE_SEED_STRIDE, check_training_seed
 
 
 @dataclass(frozen=True)
@@ -109,12 +109,9 @@ class RunConfig:
                 raise ConfigError(f"algorithm_steps key {a!r} is invalid: must be one of {', '.join(ALGORITHMS)}")
             if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
                 raise ConfigError(f"algorithm_steps[{a!r}]={steps!r} is invalid: must be an integer >= 1")
-        from .seeds import check_training_seed
-        from .threads import parse_threads
-
         check_training_seed(self.seed)
         try:
-            parse_threads(str(self.torch_threads))
+            threads.parse_threads(str(self.torch_threads))
         except ValueError as error:
             raise ConfigError(str(error).replace("--torch-threads", "torch_threads")) from None
         if self.init_from is not None:

@@ -77,17 +77,20 @@ def evaluate(
     )
 
 
+def predict_action(model, vec_normalize, obs: dict, deterministic: bool = True) -> np.ndarray:
+    """An SB3 model's action for one observation (or a batch, with a leading axis), its VecNormalize
+    statistics applied where it has them."""
+    single = np.asarray(obs["map"]).ndim == len(model.observation_space["map"].shape)
+    batch = {k: np.asarray(v)[None] for k, v in obs.items()} if single else dict(obs)
+    if vec_normalize is not None:
+        batch = vec_normalize.normalize_obs(batch)
+    action, _ = model.predict(batch, deterministic=deterministic)
+    return action[0] if single else action
+
+
 def model_policy(model, vec_normalize=None) -> Callable[[dict], np.ndarray]:
     """Deterministic actions of an SB3 model for one (unbatched) observation."""
-
-    def act(obs: dict) -> np.ndarray:
-        batch = {k: v[None] for k, v in obs.items()}
-        if vec_normalize is not None:
-            batch = vec_normalize.normalize_obs(batch)
-        action, _ = model.predict(batch, deterministic=True)
-        return action[0]
-
-    return act
+    return lambda obs: predict_action(model, vec_normalize, obs)
 
 
 def flight(source, permutation: str, seed: int = 0) -> tuple:

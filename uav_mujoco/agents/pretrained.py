@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError
+from .evaluation import predict_action
 from .loading import MODEL_FILE, POLICY_FILE, LoadedModel, load_model
 
 COMMITTED = ("ppo", "dqn", "ddpg")
@@ -42,13 +43,7 @@ class Policy:
 
     def predict(self, obs: dict, deterministic: bool = True) -> np.ndarray:
         """The action for one observation of ``make_env``'s env (or a batch, with a leading axis)."""
-        model: Any = self.loaded.model
-        single = np.asarray(obs["map"]).ndim == len(model.observation_space["map"].shape)
-        batch: Any = {k: np.asarray(v)[None] for k, v in obs.items()} if single else dict(obs)
-        if self.loaded.vec_normalize is not None:
-            batch = self.loaded.vec_normalize.normalize_obs(batch)
-        action, _ = model.predict(batch, deterministic=deterministic)
-        return action[0] if single else action
+        return predict_action(self.loaded.model, self.loaded.vec_normalize, obs, deterministic)
 
     __call__ = predict
 
