@@ -141,9 +141,12 @@ class SweepConfig:
             "--no-video",
             "--torch-threads",
             "1",
+            "--map-channels",
+            "occupancy",  # the paper's map unless an override sets map_channels
+            "--no-compare",
+            "--advance-threshold",
+            str(self.advance_threshold if self.advance_threshold is not None else 0),  # 0: every budget spent
         ]
-        if self.advance_threshold is not None:
-            args += ["--advance-threshold", str(self.advance_threshold)]
         for text in self.overrides[trial.override]:
             args += ["--set", text]
         return args
