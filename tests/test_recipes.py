@@ -237,6 +237,9 @@ def test_the_main_job_is_argparses_defaults_and_a_seed_changes_only_the_seed():
     seeded = script.build_config(p.parse_args(["--seed", "1"]), p)
     differ = {k for k, v in asdict(main).items() if asdict(seeded)[k] != v}
     assert differ == {"seed"}
+    from uav_mujoco.agents.recipe_run import RECIPE_FILE
+
+    assert script.RECIPE_FILE == RECIPE_FILE  # the CLI spots a recipe run without importing torch
     help_text = " ".join(p.format_help().split())
     assert "(default: perm1,perm2)" in help_text and "(default: ppo=60000,dqn=12000,ddpg=12000)" in help_text
 

@@ -112,7 +112,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         p.error("nothing to evaluate: give --model PATH and/or --baselines LIST")
     if args.episodes < 1:
         p.error(f"--episodes={args.episodes} is invalid: must be >= 1")
-    from uav_mujoco.agents.pretrained import COMMITTED
+    from uav_mujoco.agents.pretrained import source_error
     from uav_mujoco.agents.seeds import split_of, split_start
 
     if args.seed_start is not None and args.split is not None:
@@ -125,8 +125,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     else:
         args.split = split_of(args.seed_start)
     for path in args.model:
-        if path not in COMMITTED and not Path(path).exists():
-            p.error(f"--model={path!r} is invalid: give {', '.join(COMMITTED)} or an existing policy folder or zip")
+        error = source_error("--model", path)
+        if error:
+            p.error(error)
     return args
 
 

@@ -73,10 +73,11 @@ def main(argv: list[str] | None = None) -> int:
 
     p = parser()
     args = p.parse_args(argv)
-    from uav_mujoco.agents.pretrained import COMMITTED
+    from uav_mujoco.agents.pretrained import COMMITTED, source_error
 
-    if args.model is not None and args.model not in COMMITTED and not Path(args.model).exists():
-        p.error(f"--model {args.model!r} is invalid: give {', '.join(COMMITTED)} or an existing policy folder or zip")
+    error = source_error("--model", args.model) if args.model is not None else None
+    if error:
+        p.error(error)
     known = (*BASELINES, *COMMITTED)
     if args.compare is not None and args.compare not in known and not Path(args.compare).exists():
         p.error(

@@ -401,10 +401,6 @@ def main(argv: list[str] | None = None) -> int:
         return recipe_main(args, argv, p)
     if args.cap_steps is not None:
         p.error("--cap-steps goes with --recipe only")
-    try:
-        parse_threads(args.torch_threads)
-    except ValueError as error:
-        p.error(str(error))
     from uav_mujoco.agents.run_state import RunFolderError
     from uav_mujoco.errors import ConfigError
 

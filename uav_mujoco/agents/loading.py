@@ -17,7 +17,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from ..atomic import atomic_path, write_bytes_atomic
 from .factory import ALGORITHM_CLASSES, preset_env
-from .presets import DEFAULT_CONV2_PADDING
+from .presets import DEFAULT_CONV2_PADDING, ENV_FIXED
 
 POLICY_FILE = "policy.json"
 MODEL_FILE = "model.zip"
@@ -85,7 +85,7 @@ class LoadedModel:
         EnvConfig fields of its preset's ``env`` table, as saved with it; ``env_kwargs`` change other
         EnvConfig fields (``max_episode_steps``, ``observe_velocity`` ...). ValueError when that env's
         observations are not the model's (a zip moved out of its run folder lost its settings)."""
-        fixed = sorted(set(env_kwargs) & {"reward", "action_mode", "map", "scene", "preset"})
+        fixed = sorted(set(env_kwargs) & {*ENV_FIXED, "preset"})
         if fixed:
             raise ValueError(
                 f"make_env({fixed[0]}=...) is invalid: a policy flies the {fixed[0]} it was trained with "

@@ -57,6 +57,13 @@ class Policy:
         return f"Policy({self.name!r}, algorithm={self.algorithm!r}, path={str(self.loaded.path)!r})"
 
 
+def source_error(flag: str, source: str) -> str | None:
+    """A CLI's one-line error for a ``flag`` value that is neither a committed name nor an existing path."""
+    if source in COMMITTED or Path(source).exists():
+        return None
+    return f"{flag}={source!r} is invalid: give {', '.join(COMMITTED)} or an existing policy folder or zip"
+
+
 def load_policy(source: str | Path) -> Policy:
     """A committed policy by name (``"ppo"``, ``"dqn"``, ``"ddpg"``), a policy folder, or a model zip
     (inside its run folder, or beside a policy.json). ConfigError names what is valid."""
