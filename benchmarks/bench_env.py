@@ -34,6 +34,7 @@ import numpy as np
 from common import median_ms, report
 
 import uav_mujoco
+from uav_mujoco.cli_help import HelpFormatter
 
 
 def step_times(env, steps: int) -> list[float]:
@@ -85,8 +86,8 @@ def crazyflow_rate(python: str | None, seconds: float) -> float | None:
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--steps", type=int, default=5000)
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
+    p.add_argument("--steps", type=int, default=5000, help="timed steps per scene (step and reset times)")
     p.add_argument("--seconds", type=float, default=5.0, help="per scene, for the rates with resets")
     p.add_argument(
         "--crazyflow-python",

@@ -8,11 +8,14 @@ are the alternatives measured to choose it.
 
 from __future__ import annotations
 
+import argparse
+
 import torch
 from common import median_ms, report
 from torch import nn
 
 from uav_mujoco.agents.allocator import tune_malloc
+from uav_mujoco.cli_help import HelpFormatter
 
 C, R = nn.Conv3d, nn.ReLU
 CANDIDATES = {
@@ -30,10 +33,23 @@ CANDIDATES = {
 }
 
 
-def main() -> None:
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=HelpFormatter)
+    parser.add_argument("--batch", type=int, default=1024, help="maps per forward+backward pass")
+    parser.add_argument("--threads", type=int, default=2, help="torch threads")
+    parser.add_argument("--repeats", type=int, default=5, help="timed passes per extractor (the median is shown)")
+    args = parser.parse_args(argv)
+    for flag in ("batch", "threads", "repeats"):
+        if getattr(args, flag) < 1:
+            parser.error(f"--{flag} must be at least 1, got {getattr(args, flag)}")
+    return args
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse_args(argv)
     tune_malloc()
-    torch.set_num_threads(2)
-    batch = torch.randint(0, 2, (1024, 1, 15, 15, 15)).float()
+    torch.set_num_threads(args.threads)
+    batch = torch.randint(0, 2, (args.batch, 1, 15, 15, 15)).float()
     rows = {}
     for name, layers in CANDIDATES.items():
         net = nn.Sequential(*layers, nn.Flatten(), nn.LazyLinear(128), nn.ReLU())
@@ -43,7 +59,7 @@ def main() -> None:
             net.zero_grad()
             net(batch).sum().backward()
 
-        rows[name] = median_ms(step, 5, warmup=1)
+        rows[name] = median_ms(step, args.repeats, warmup=1)
     report("extractor forward+backward, batch 1024", rows)
 
 

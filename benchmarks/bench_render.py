@@ -14,15 +14,16 @@ from common import median_ms, report
 
 import uav_mujoco
 from uav_mujoco.baselines import make_baseline
+from uav_mujoco.cli_help import HelpFormatter
 from uav_mujoco.nav_env import make_env
 from uav_mujoco.recording import Overlays, RolloutRenderer
 from uav_mujoco.videos import play_episode, video_fps
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__)
-    p.add_argument("--frames", type=int, default=60)
-    p.add_argument("--episodes", type=int, default=3)
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
+    p.add_argument("--frames", type=int, default=60, help="frames timed per camera and overlay setting")
+    p.add_argument("--episodes", type=int, default=3, help="A* episodes recorded for the video-cost figure")
     args = p.parse_args()
     env = gym.make(uav_mujoco.ENV_IDS["perm6"])
     env.reset(seed=0)

@@ -1,7 +1,7 @@
 """What a resume costs an off-policy learner whose replay buffer is not saved: DQN on permutation 1,
 uninterrupted versus interrupted half-way and resumed with an empty buffer (same seed and budget).
 
-    python benchmarks/bench_resume_refill.py [--steps 30000] [--out results/resume_refill.json]
+    python benchmarks/bench_resume_refill.py [--steps 30000] [--out results/benchmarks/resume_refill.json]
 
 Replay buffers are not written with checkpoints: DQN's 100k-transition buffer of uint8 maps is about
 0.7 GB per map channel (observations and next observations), too much to write at every evaluation.
@@ -24,6 +24,7 @@ import torch  # noqa: E402
 from uav_mujoco.agents import curriculum  # noqa: E402
 from uav_mujoco.agents.curriculum import AlgorithmRun, RunConfig, resolve_presets  # noqa: E402
 from uav_mujoco.agents.run_state import load_rows  # noqa: E402
+from uav_mujoco.cli_help import HelpFormatter  # noqa: E402
 
 
 class Interrupt(Exception):
@@ -61,10 +62,10 @@ def run(folder: Path, steps: int, eval_freq: int, interrupt_at: int | None) -> f
 
 
 def main() -> int:
-    p = argparse.ArgumentParser(description=__doc__)
-    p.add_argument("--steps", type=int, default=30_000)
-    p.add_argument("--eval-freq", type=int, default=5_000)
-    p.add_argument("--out", type=Path)
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
+    p.add_argument("--steps", type=int, default=30_000, help="env steps of each run")
+    p.add_argument("--eval-freq", type=int, default=5_000, help="env steps between evaluations")
+    p.add_argument("--out", type=Path, help="JSON file for the results (none: print only)")
     args = p.parse_args()
     torch.set_num_threads(1)
     out = {}

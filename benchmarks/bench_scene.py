@@ -15,14 +15,15 @@ import itertools
 import numpy as np
 from common import median_ms, report
 
+from uav_mujoco.cli_help import HelpFormatter
 from uav_mujoco.scene import build_scene
 from uav_mujoco.scene_config import SceneConfig
 from uav_mujoco.scene_reuse import ReusedModel
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__)
-    p.add_argument("--repeats", type=int, default=30)
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
+    p.add_argument("--repeats", type=int, default=30, help="builds timed per scene (the median is shown)")
     args = p.parse_args()
     rows = {}
     for kind, movers in (("empty", 0), ("static", 0), ("static", 10), ("complex", 10)):

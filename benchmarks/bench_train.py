@@ -37,6 +37,8 @@ import subprocess
 import sys
 import time
 
+from uav_mujoco.cli_help import HelpFormatter
+
 STEPS = {"ppo": 4096, "dqn": 1500, "ddpg": 800}
 """Timed env steps per measurement (after the warm-up); PPO's are rounded to at least two whole rollouts."""
 
@@ -138,13 +140,13 @@ def contention(steps: int, only: str | None = None) -> dict[str, float]:
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--algorithms", default="ppo,dqn,ddpg")
-    p.add_argument("--permutations", default="perm1,perm2,perm6")
-    p.add_argument("--variants", default="paper,tuned")
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
+    p.add_argument("--algorithms", default="ppo,dqn,ddpg", help="comma list of algorithms")
+    p.add_argument("--permutations", default="perm1,perm2,perm6", help="comma list of permutations")
+    p.add_argument("--variants", default="paper,tuned", help="comma list of preset files")
     p.add_argument("--scale", type=float, default=1.0, help="multiply the timed steps per measurement")
-    p.add_argument("--contention-only", action="store_true")
-    p.add_argument("--no-contention", action="store_true")
+    p.add_argument("--contention-only", action="store_true", help="only the thread settings under contention")
+    p.add_argument("--no-contention", action="store_true", help="skip the thread settings under contention")
     p.add_argument("--settings", help="contention: comma list of substrings selecting the settings to run")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="preset change (repeatable)")
     p.add_argument("--one", help=argparse.SUPPRESS)

@@ -24,15 +24,17 @@ import time
 
 from common import continued_stage, report
 
+from uav_mujoco.cli_help import HelpFormatter
+
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     p.add_argument("--algorithm", default="dqn", help="dqn or ddpg")
     p.add_argument("--variant", default="tuned", help="paper or tuned")
-    p.add_argument("--permutation", default="perm6")
+    p.add_argument("--permutation", default="perm6", help="scene whose maps fill the batches")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="change of A and B (repeatable)")
     p.add_argument("--change", action="append", default=[], metavar="KEY=VALUE", help="change of B only (repeatable)")
-    p.add_argument("--rounds", type=int, default=10)
+    p.add_argument("--rounds", type=int, default=10, help="alternated rounds of A and B (medians are shown)")
     p.add_argument("--steps", type=int, default=8, help="gradient steps of each model per round")
     p.add_argument("--threads", type=int, default=2, help="torch threads")
     p.add_argument(

@@ -17,10 +17,12 @@ import time
 import gymnasium as gym
 import numpy as np
 
+from uav_mujoco.cli_help import HelpFormatter
+
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--seconds", type=float, default=5.0)
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
+    p.add_argument("--seconds", type=float, default=5.0, help="seconds of random actions timed")
     args = p.parse_args()
     import crazyflow  # noqa: F401  (registers the ids)
     import crazyflow.envs  # noqa: F401

@@ -16,12 +16,13 @@ from pathlib import Path
 
 from uav_mujoco.agents.plots import plot_curves
 from uav_mujoco.agents.run_state import load_rows
+from uav_mujoco.cli_help import HelpFormatter
 
 
 def main() -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     p.add_argument("runs", nargs="+", type=Path)
-    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--out", type=Path, required=True, help="Markdown file to write")
     args = p.parse_args()
     lines = [
         "| run | algorithm | stage | steps | best success | last success | last collision (static/dynamic) "

@@ -20,6 +20,8 @@ import json
 import sys
 from pathlib import Path
 
+from uav_mujoco.cli_help import HelpFormatter
+
 ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
@@ -59,10 +61,7 @@ def parser() -> argparse.ArgumentParser:
     from uav_mujoco.actions import MODE_NAMES
     from uav_mujoco.agents.seeds import SPLIT_START
 
-    class Formatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
-        pass
-
-    p = argparse.ArgumentParser(prog="evaluate.py", description=__doc__, formatter_class=Formatter)
+    p = argparse.ArgumentParser(prog="evaluate.py", description=__doc__, formatter_class=HelpFormatter)
     p.add_argument(
         "--model",
         action="append",

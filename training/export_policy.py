@@ -13,6 +13,8 @@ import json
 import sys
 from pathlib import Path
 
+from uav_mujoco.cli_help import HelpFormatter
+
 ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
@@ -39,12 +41,12 @@ def _init_from_record(source: str) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     p.add_argument("run", type=Path, help="a run folder of training/run_curriculum.py")
-    p.add_argument("--algo", required=True, choices=("ppo", "dqn", "ddpg"))
+    p.add_argument("--algo", required=True, choices=("ppo", "dqn", "ddpg"), help="which algorithm of the run")
     p.add_argument("--stage", type=int, help="1-based stage (default: the last finished one)")
-    p.add_argument("--which", choices=("final", "best"), default="final")
-    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--which", choices=("final", "best"), default="final", help="the stage's final or best model")
+    p.add_argument("--out", type=Path, required=True, help="policy folder to write (model.zip, policy.json)")
     args = p.parse_args(argv)
     config_path = args.run / "config.json"
     if not config_path.exists():

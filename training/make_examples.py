@@ -15,6 +15,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from uav_mujoco.cli_help import HelpFormatter
+
 ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
@@ -78,9 +80,7 @@ def make_gifs(out: Path) -> list[Path]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(
-        prog="make_examples.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    p = argparse.ArgumentParser(prog="make_examples.py", description=__doc__, formatter_class=HelpFormatter)
     p.add_argument("--only", choices=("previews", "gifs"), help="regenerate one kind of example")
     p.add_argument("--out", type=Path, default=RENDERS, help="folder (default: the committed renders/)")
     args = p.parse_args(argv)

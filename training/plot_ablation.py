@@ -11,12 +11,14 @@ import argparse
 import sys
 from pathlib import Path
 
+from uav_mujoco.cli_help import HelpFormatter
+
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     p.add_argument("--curriculum", type=Path, required=True, help="eval.csv of the curriculum run")
     p.add_argument("--direct", type=Path, required=True, help="eval.csv of the run on the last stage only")
-    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--out", type=Path, required=True, help="PNG file to write")
     args = p.parse_args(argv)
     for path in (args.curriculum, args.direct):
         if not path.exists():

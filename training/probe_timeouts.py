@@ -13,6 +13,8 @@ import sys
 from collections import Counter
 from pathlib import Path
 
+from uav_mujoco.cli_help import HelpFormatter
+
 ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
@@ -21,12 +23,12 @@ if str(ROOT) not in sys.path:
 def main(argv: list[str] | None = None) -> int:
     from uav_mujoco.env_config import PERMUTATIONS
 
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     parser.add_argument("--model", required=True, help="a model .zip or a policy folder")
-    parser.add_argument("--permutation", default="perm2", choices=sorted(PERMUTATIONS))
-    parser.add_argument("--episodes", type=int, default=100)
-    parser.add_argument("--seed-start", type=int, default=5_000_000)
-    parser.add_argument("--tail", type=int, default=20, help="last steps of a timeout to look at (default 20)")
+    parser.add_argument("--permutation", default="perm2", choices=sorted(PERMUTATIONS), help="scene to fly")
+    parser.add_argument("--episodes", type=int, default=100, help="episodes to fly")
+    parser.add_argument("--seed-start", type=int, default=5_000_000, help="episode seeds are seed-start + i")
+    parser.add_argument("--tail", type=int, default=20, help="last steps of a timeout to look at")
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error(f"--episodes={args.episodes} is invalid: must be >= 1")

@@ -19,6 +19,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from uav_mujoco.cli_help import HelpFormatter
+
 
 def parser() -> argparse.ArgumentParser:
     from uav_mujoco.baselines import BASELINES
@@ -26,9 +28,7 @@ def parser() -> argparse.ArgumentParser:
     from uav_mujoco.paths import VIDEOS
     from uav_mujoco.recording import CAMERAS
 
-    p = argparse.ArgumentParser(
-        prog="record.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    p = argparse.ArgumentParser(prog="record.py", description=__doc__, formatter_class=HelpFormatter)
     p.add_argument(
         "--model", help="a trained policy: ppo, dqn or ddpg (the committed ones), a policy folder, or a model .zip"
     )
@@ -38,12 +38,12 @@ def parser() -> argparse.ArgumentParser:
         metavar="POLICY",
         help="a second policy (a baseline name or a model path) side by side on the same seeds",
     )
-    p.add_argument("--permutation", choices=sorted(PERMUTATIONS), default="perm4")
-    p.add_argument("--episodes", type=int, default=2)
+    p.add_argument("--permutation", choices=sorted(PERMUTATIONS), default="perm4", help="scene to fly")
+    p.add_argument("--episodes", type=int, default=2, help="episodes to record")
     p.add_argument("--seed", type=int, default=1_000_000, help="episode seeds are seed + i")
-    p.add_argument("--camera", choices=sorted(CAMERAS), default="chase")
-    p.add_argument("--width", type=int, default=640)
-    p.add_argument("--height", type=int, default=480)
+    p.add_argument("--camera", choices=sorted(CAMERAS), default="chase", help="camera to render from")
+    p.add_argument("--width", type=int, default=640, help="frame width in pixels")
+    p.add_argument("--height", type=int, default=480, help="frame height in pixels")
     p.add_argument(
         "--fps", type=float, default=25.0, help="frames per simulated second (real time); 0: one frame per env step"
     )
@@ -53,7 +53,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--no-voxels", action="store_true", help="do not draw the local voxel map")
     p.add_argument("--wire-voxels", action="store_true", help="draw static voxels as outlines (faster)")
     p.add_argument("--gif", action="store_true", help="also write a gif of each video")
-    p.add_argument("--out-dir", type=Path, default=VIDEOS, help=f"output folder (default {VIDEOS}/)")
+    p.add_argument("--out-dir", type=Path, default=VIDEOS, help=f"output folder (default: {VIDEOS}/)")
     p.add_argument("--name", default=None, help="file name stem (default: from the policy and permutation)")
     return p
 

@@ -14,6 +14,8 @@ import json
 import sys
 from pathlib import Path
 
+from uav_mujoco.cli_help import HelpFormatter
+
 
 def table(rows: list[dict], labels: dict[str, str] | None = None) -> str:
     labels = labels or {}
@@ -34,9 +36,7 @@ def table(rows: list[dict], labels: dict[str, str] | None = None) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(
-        prog="results_table.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    p = argparse.ArgumentParser(prog="results_table.py", description=__doc__, formatter_class=HelpFormatter)
     p.add_argument("files", nargs="+", type=Path, help="JSON files written by evaluate.py --out")
     p.add_argument("--label", action="append", default=[], metavar="POLICY=TEXT", help="a row's label (repeatable)")
     args = p.parse_args(argv)

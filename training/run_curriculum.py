@@ -29,14 +29,11 @@ from pathlib import Path
 
 from uav_mujoco.agents.allocator import tune_malloc
 from uav_mujoco.agents.threads import parse_threads
+from uav_mujoco.cli_help import HelpFormatter
 
 MAIN_JOB_STEPS = "ppo=60000,dqn=12000,ddpg=12000"
 """The main job's stage budgets: PPO needs about 55k permutation-1 steps to reach 0.9 success, DQN and DDPG
 reach their levels in 12k."""
-
-
-class _HelpFormatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
-    """The module doc as written, and every flag's default after its help."""
 
 
 def parse_steps(text: str) -> tuple[int, dict[str, int]]:
@@ -72,7 +69,7 @@ def parser() -> argparse.ArgumentParser:
     from uav_mujoco.env_config import PERMUTATIONS
     from uav_mujoco.sensor import MAP_CHANNELS
 
-    p = argparse.ArgumentParser(prog="run_curriculum.py", description=__doc__, formatter_class=_HelpFormatter)
+    p = argparse.ArgumentParser(prog="run_curriculum.py", description=__doc__, formatter_class=HelpFormatter)
     p.add_argument("--algo", default="all", help=f"one of {', '.join(ALGORITHMS)}, a comma list, or 'all'")
     p.add_argument(
         "--stages",

@@ -21,6 +21,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from uav_mujoco.cli_help import HelpFormatter
+
 ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
@@ -63,11 +65,9 @@ def run_trial(config: dict) -> None:
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog="sweep.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    p = argparse.ArgumentParser(prog="sweep.py", description=__doc__, formatter_class=HelpFormatter)
     p.add_argument("sweep", nargs="?", type=Path, help="a sweep TOML file (see uav_mujoco/agents/sweep_config.py)")
-    p.add_argument("--out", type=Path, help="sweep folder (default runs/sweeps/<name>)")
+    p.add_argument("--out", type=Path, help="sweep folder (default: runs/sweeps/<name>)")
     p.add_argument("--resume", type=Path, metavar="SWEEP", help="continue the sweep in this folder")
     p.add_argument("--address", help="an existing Ray cluster (e.g. 'auto'); default: start a local Ray")
     p.add_argument("--max-concurrent", type=int, help="trials at once (default: the file's, else one per CPU)")

@@ -13,15 +13,15 @@ import argparse
 import sys
 from pathlib import Path
 
+from uav_mujoco.cli_help import HelpFormatter
+
 ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(
-        prog="sweep_report.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    p = argparse.ArgumentParser(prog="sweep_report.py", description=__doc__, formatter_class=HelpFormatter)
     p.add_argument("sweep", type=Path, help="a sweep folder written by training/sweep.py")
     args = p.parse_args(argv)
     if not (args.sweep / "sweep.json").exists():

@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 
 from .atomic import atomic_folder
+from .cli_help import HelpFormatter
 from .env_config import PERMUTATIONS, permutation_config
 from .errors import ConfigError
 from .meshes import quadrotor_mesh
@@ -126,9 +127,7 @@ def export_assets(root: str | Path = ASSETS) -> list[Path]:
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog="python -m uav_mujoco.export", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    p = argparse.ArgumentParser(prog="python -m uav_mujoco.export", description=__doc__, formatter_class=HelpFormatter)
     what = p.add_mutually_exclusive_group(required=True)
     what.add_argument("--permutation", choices=sorted(PERMUTATIONS), help="a Table III permutation")
     what.add_argument("--kind", choices=SCENE_KINDS, help="a scene kind")
@@ -136,7 +135,7 @@ def _parser() -> argparse.ArgumentParser:
     what.add_argument("--mover", action="store_true", help="the moving-drone model alone")
     what.add_argument("--assets", action="store_true", help="regenerate the committed assets/ folder")
     p.add_argument("--movers", type=int, default=0, help="moving drones (with --kind)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="layout seed")
     p.add_argument("--out", type=Path, help="output folder (all but --assets)")
     return p
 

@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 
 from .atomic import write_bytes_atomic
+from .cli_help import HelpFormatter
 from .errors import ConfigError
 from .gl import RenderingUnavailable, fast_render_flags, make_renderer
 from .paths import PREVIEWS
@@ -57,15 +58,13 @@ def preview_frame(scene: Scene, width: int = 960, height: int = 720) -> np.ndarr
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(
-        prog="python -m uav_mujoco.preview", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    p.add_argument("--kind", choices=SCENE_KINDS, default="static")
-    p.add_argument("--movers", type=int, default=0)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--width", type=int, default=960)
-    p.add_argument("--height", type=int, default=720)
-    p.add_argument("--out", type=Path, default=None, help=f"PNG path (default {PREVIEWS}/preview_<kind>.png)")
+    p = argparse.ArgumentParser(prog="python -m uav_mujoco.preview", description=__doc__, formatter_class=HelpFormatter)
+    p.add_argument("--kind", choices=SCENE_KINDS, default="static", help="scene kind")
+    p.add_argument("--movers", type=int, default=0, help="moving drones")
+    p.add_argument("--seed", type=int, default=0, help="layout seed")
+    p.add_argument("--width", type=int, default=960, help="image width in pixels")
+    p.add_argument("--height", type=int, default=720, help="image height in pixels")
+    p.add_argument("--out", type=Path, default=None, help=f"PNG path (none: {PREVIEWS}/preview_<kind>.png)")
     args = p.parse_args(argv)
     try:
         scene = build_scene(SceneConfig(kind=args.kind, n_movers=args.movers), np.random.default_rng(args.seed))
