@@ -20,10 +20,9 @@ def describe(parser: argparse.ArgumentParser) -> list[dict]:
     for action in parser._actions:
         if isinstance(action, argparse._HelpAction):
             continue
-        text = formatter._expand_help(action) if action.help not in (None, argparse.SUPPRESS) else ""
-        rows.append(
-            {"flags": list(action.option_strings), "dest": action.dest, "help": text, "takes_value": action.nargs != 0}
-        )
+        suppressed = action.help == argparse.SUPPRESS
+        text = formatter._expand_help(action) if action.help is not None and not suppressed else ""
+        rows.append({"flags": list(action.option_strings), "help": text, "suppressed": suppressed})
     return rows
 
 

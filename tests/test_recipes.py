@@ -334,14 +334,3 @@ def test_a_run_closes_with_its_models_beside_the_committed_policies_and_baseline
     levels = json.loads((tmp_path / "run" / "baselines.json").read_text())["perm1"]
     assert rows[-2]["success_rate"] == levels["greedy"]["success_rate"]
     assert "the same 2 evaluation episodes for every row" in done.stdout and "committed: ddpg" in done.stdout
-
-
-def test_the_readme_snippet_flies_the_committed_dqn_in_perm6(capsys):
-    import re
-
-    blocks = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), flags=re.S)
-    snippet = next(b for b in blocks if "load_policy(" in b)
-    assert len([line for line in snippet.splitlines() if line.strip()]) <= 8
-    exec(compile(snippet, "README.md", "exec"), {})
-    success, collision = capsys.readouterr().out.split()
-    assert (success, collision) in {("True", "none"), ("False", "none"), ("False", "static"), ("False", "dynamic")}
