@@ -1,9 +1,9 @@
 """glibc malloc tuning for training on CPUs.
 
-By default glibc maps and zeroes the large activation buffers of every gradient update afresh, and on
-these 2-core machines about half of the training time then goes to the kernel. Keeping freed memory in
-the heap (no mmap for large blocks, no trimming) makes ``learn()`` 2-3x faster for the cost of resident
-memory. ``tune_malloc()`` applies it through ``mallopt`` (no effect, and no error, off glibc).
+By default glibc maps and zeroes the large activation buffers of every gradient update afresh, so much
+of the training time can go to the kernel. Keeping freed memory in the heap (no mmap for large blocks,
+no trimming) avoids that for the cost of resident memory (``docs/benchmarks.md``). ``tune_malloc()``
+applies it through ``mallopt`` (no effect, and no error, off glibc).
 """
 
 from __future__ import annotations

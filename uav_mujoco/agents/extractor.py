@@ -5,9 +5,7 @@ side: each 1.5 m block of the map becomes 16 learned features), a 3x3x3 stride-2
 32 channels, zero-padded) and a linear layer; the goal vector g through a two-layer MLP fed with g / ``goal_scale``,
 its direction g / |g| and its length |g| / ``goal_scale``; the two are concatenated. On a CPU the cost of
 an update is set by the voxels times the channels of the first layers, so the first layer does not
-overlap its windows: a forward and backward pass over a 1024-sample batch took 36-41 ms here, against
-88-153 ms for two stride-2 padded layers (8 and 16 channels) and several times more for a stride-1 first
-layer (benchmarks/bench_extractor.py).
+overlap its windows (the alternatives' costs: ``benchmarks/bench_extractor.py``, ``docs/benchmarks.md``).
 
 ``conv2_padding=0`` (preset ``[policy] conv2_padding = 0``; not the default, which the committed policies
 use) drops the second layer's zero padding: 5 -> 2 per side, windows over blocks 0-2 and 2-4, which still

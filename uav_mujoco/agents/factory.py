@@ -203,8 +203,8 @@ def policy_kwargs(preset: dict[str, Any]) -> dict[str, Any]:
 
 
 def optimizer_kwargs(preset: dict[str, Any]) -> dict[str, Any]:
-    """Adam's arguments: the fused CPU kernel (one pass over all parameters; an optimizer step of DDPG's
-    critic took 0.34 ms against 1.08 ms for the per-parameter loop, the same update up to rounding),
+    """Adam's arguments: the fused CPU kernel (one pass over all parameters, the same update as the
+    per-parameter loop up to rounding),
     SB3's own defaults otherwise (PPO's eps 1e-5, which passing any ``optimizer_kwargs`` would drop),
     and the preset's weight decay (L2, as Table II's DDPG)."""
     kwargs: dict[str, Any] = {"fused": True}

@@ -26,8 +26,8 @@ DEFAULT_CONV2_PADDING = 1
 policies (``extractor.VoxelExtractor``; 0 is the cheaper unpadded layer)."""
 
 VARIANTS = ("paper", "tuned")
-"""``paper``: Table II exactly (``presets/<algo>.toml``). ``tuned``: the settings that learn here within a
-2-core budget (``presets/<algo>_tuned.toml``: the paper preset with the changes it lists)."""
+"""``paper``: Table II exactly (``presets/<algo>.toml``). ``tuned``: the settings that learn within a
+two-core CPU budget (``presets/<algo>_tuned.toml``: the paper preset with the changes it lists)."""
 
 
 def load_preset(algorithm: str, variant: str = "paper") -> dict[str, Any]:

@@ -1,19 +1,11 @@
 """Torch's CPU thread count, chosen from the load that other processes put on the machine.
 
-Measured here (``python benchmarks/bench_train.py --contention-only``, DQN tuned, permutation 1, env
-steps/s), two threads win on a quiet machine and one thread wins as soon as another process keeps a
-core busy — whatever OpenMP's wait policy, since a team of two threads then waits at every barrier for
-whichever thread the scheduler preempted:
+With two threads a team waits at every barrier for whichever thread the scheduler preempted, so one
+thread is faster as soon as another process keeps a core busy, whatever OpenMP's wait policy
+(figures: ``docs/benchmarks.md``, "Threads on a shared machine").
 
-| torch threads, OpenMP wait | quiet | one core busy |
-| --- | --- | --- |
-| 2, default wait | 235 | 62 |
-| 2, ``OMP_WAIT_POLICY=ACTIVE`` | 194 | 49 |
-| 2, ``OMP_WAIT_POLICY=PASSIVE`` | 119 | 115 |
-| 1 | 165 | 127 |
-
-So ``--torch-threads auto`` (the trainer's default) starts with the cores' count (at most 2) unless
-others already load the machine, and ``poll()``, called from the training loop, re-checks every
+``--torch-threads auto`` (an opt-in; the trainer's default is a fixed count) starts with the cores'
+count (at most 2) unless others already load the machine, and ``poll()``, called from the training loop, re-checks every
 ``interval`` seconds. The others' load is the machine's busy CPU time (``/proc/stat``) minus this
 process's own (``os.times``) over the same window, in cores; at or above ``busy`` it drops to one
 thread, at or below ``free`` it goes back up (the gap keeps it from flapping). Where ``/proc/stat`` is
