@@ -45,8 +45,9 @@ def help_text(script: str) -> str:
 
 
 def site_links(markdown: str) -> str:
-    """``](../results/x)`` written for the repository → ``](results/x)`` in the site, where the served files
-    sit under the site root instead of beside ``docs/``."""
+    """Markdown links written for the repository (``](../results/x)``) take one ``../`` less in the site,
+    where the served files sit under the site root, not beside docs/. (Raw HTML such as ``<video src>``
+    needs no change: with directory URLs a page sits one folder deeper than its Markdown file.)"""
     roots = "|".join(sorted({folder.split("/")[0] for folder in SERVED}))
     return re.sub(rf"\]\(((?:\.\./)*)\.\./((?:{roots})/)", r"](\1\2", markdown)
 

@@ -1,12 +1,13 @@
 """Regenerate the committed example images under renders/ (the only command that writes there).
 
     python training/make_examples.py                 # every example
-    python training/make_examples.py --only previews # or: gifs
+    python training/make_examples.py --only previews # or: gifs, videos
 
 Previews of the three scene kinds (seed 0, the UAV at the free point nearest the arena's centre) and
 one-episode gifs of the A* follower and of each committed policy in results/policies/, on episode seeds
 outside training and the trainer's evaluation: smooth (real time), captioned, the outcome on the last
-frame. Every other tool writes under outputs/ by default.
+frame; and for the manual, smooth 25 fps mp4s of each committed policy's episodes (renders/videos/). Every
+other tool writes under outputs/ by default.
 """
 
 from __future__ import annotations
@@ -35,10 +36,14 @@ GIFS = (
 )
 GIF_SIZE = (224, 168)
 GIF_FPS = 8.0
+"""Frames per simulated second of the example gifs (real time; fewer than the videos' 25 keeps them small)."""
 GIF_HEAD, GIF_TAIL = 10.0, 3.0
 """A longer episode keeps its first GIF_HEAD and last GIF_TAIL seconds (the caption's step count shows
 the cut): the gifs stay a few MB in all."""
-"""Frames per simulated second of the example gifs (real time; fewer than the videos' 25 keeps them small)."""
+VIDEOS = tuple(row for row in GIFS if row[1] != "astar")
+"""The manual's videos (renders/videos/<name>.mp4): each committed policy's gif episode, whole, smooth."""
+VIDEO_SIZE = (480, 360)
+VIDEO_FPS = 25.0
 
 
 def make_previews(out: Path) -> list[Path]:
@@ -79,9 +84,27 @@ def make_gifs(out: Path) -> list[Path]:
     return written
 
 
+def make_videos(out: Path) -> list[Path]:
+    from uav_mujoco.agents.evaluation import flight, outcome
+    from uav_mujoco.recording import RolloutRenderer
+    from uav_mujoco.videos import play_episode, video_fps, write_video
+
+    written = []
+    for name, source, permutation, seed in VIDEOS:
+        env, policy, on_start, _ = flight(ROOT / source, permutation)
+        label = f"{name.split('_')[0]} | {permutation}"
+        with RolloutRenderer(env, *VIDEO_SIZE, "chase") as renderer:
+            frames, info = play_episode(env, policy, renderer, seed, on_start, fps=VIDEO_FPS, label=label, hold=1.0)
+        env.close()
+        path = write_video(frames, out / "videos" / f"{name}.mp4", fps=video_fps(env.unwrapped.config, VIDEO_FPS))
+        print(f"{path}  ({len(frames)} frames, {outcome(info)})", flush=True)
+        written.append(path)
+    return written
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="make_examples.py", description=__doc__, formatter_class=HelpFormatter)
-    p.add_argument("--only", choices=("previews", "gifs"), help="regenerate one kind of example")
+    p.add_argument("--only", choices=("previews", "gifs", "videos"), help="regenerate one kind of example")
     p.add_argument("--out", type=Path, default=RENDERS, help="folder (default: the committed renders/)")
     args = p.parse_args(argv)
     if args.only in (None, "previews"):
@@ -89,6 +112,8 @@ def main(argv: list[str] | None = None) -> int:
             print(path, flush=True)
     if args.only in (None, "gifs"):
         make_gifs(args.out)
+    if args.only in (None, "videos"):
+        make_videos(args.out)
     return 0
 
 
