@@ -1,7 +1,7 @@
 """Episodes drawn from several permutations at once: ``perm2+perm4+perm6``.
 
-A curriculum that trains on one permutation at a time forgets the earlier ones (measured: DDPG's perm-2
-success on unseen episodes fell from 0.84 after its perm-2 stage to 0.57 after perm 6). A *mixture stage*
+A curriculum that trains on one permutation at a time forgets the earlier ones (docs/training.md,
+"Mixture stages and rehearsal"). A *mixture stage*
 keeps rehearsing them: every reset draws one of its permutations (uniformly; repeat a name to weight it,
 ``perm2+perm6+perm6``) and flies that permutation's own env, time limit included.
 

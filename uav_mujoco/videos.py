@@ -99,7 +99,7 @@ def play_episode(
 
 
 GIF_COLOURS = 96
-"""Palette size of each gif frame (Pillow's median cut): a third of the bytes of a full palette here."""
+"""Palette size of each gif frame (Pillow's median cut): a third of the bytes of a full palette on the example gifs."""
 
 
 def write_video(frames: Iterable[np.ndarray], path: str | Path, fps: float) -> Path:
