@@ -31,11 +31,7 @@ def points_inside(model: mujoco.MjModel, data: mujoco.MjData, geom_id: int, poin
         normal = np.cross(b - a, c - a)
         outward = np.sign(np.einsum("ij,ij->i", normal, a - verts.mean(axis=0)))
         normal *= outward[:, None]
-        return np.all(
-            (local[:, None, :] - a[None]) @ np.zeros(3) + np.einsum("pfj,fj->pf", local[:, None, :] - a[None], normal)
-            <= 1e-9,
-            axis=1,
-        )
+        return np.all(np.einsum("pfj,fj->pf", local[:, None, :] - a[None], normal) <= 1e-9, axis=1)
     raise NotImplementedError(int(kind))
 
 

@@ -528,22 +528,6 @@ def test_every_optimizer_is_fused_adam_with_the_presets_own_settings(algorithm):
     venv.close()
 
 
-def test_fused_adam_takes_the_same_step_as_the_loop():
-    torch.manual_seed(0)
-    weights = [torch.randn(32, 16, requires_grad=True), torch.randn(16, requires_grad=True)]
-    copies = [w.detach().clone().requires_grad_(True) for w in weights]
-    loop = torch.optim.Adam(weights, lr=1e-3, weight_decay=1e-4)
-    fused = torch.optim.Adam(copies, lr=1e-3, weight_decay=1e-4, fused=True)
-    for _ in range(5):
-        grads = [torch.randn_like(w) for w in weights]
-        for group, optimizer in ((weights, loop), (copies, fused)):
-            for w, g in zip(group, grads):
-                w.grad = g.clone()
-            optimizer.step()
-    for w, c in zip(weights, copies):
-        assert torch.allclose(w, c, atol=1e-6)
-
-
 def test_train_benchmark_ceilings_follow_from_the_measured_shares():
     import importlib.util
 

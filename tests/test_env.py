@@ -41,7 +41,7 @@ def test_sb3_check_env_warns_only_about_the_3d_map_shape():
         sb3_checker.check_env(env)
     messages = [str(w.message) for w in caught]
     # expected: a (C, 15, 15, 15) map is neither an image nor a vector; the package's Conv3d extractor handles it
-    assert all("unconventional shape" in m for m in messages), messages
+    assert messages and all("unconventional shape" in m for m in messages), messages
 
 
 def _rollout(env_id, seed, steps, **kwargs):

@@ -267,9 +267,15 @@ def test_bad_discrete_actions_are_refused(action):
 
 @pytest.mark.parametrize("action", [3, np.int64(22), np.array(22), np.array([22], dtype=np.int32)])
 def test_integer_discrete_actions_are_taken(action):
+    """Every integer form of an action flies the move of the plain int (a = 9(dx+1) + 3(dy+1) + (dz+1))."""
+    index = int(np.asarray(action).reshape(-1)[0])
+    delta = np.array([index // 9, index // 3 % 3, index % 3]) - 1
     env = UavNavEnv(permutation="perm1")
     env.reset(seed=0)
-    env.step(action)
+    start = env.position.copy()
+    _, _, terminated, _, info = env.step(action)
+    assert not terminated and info["steps"] == 1
+    np.testing.assert_allclose(env.position - start, delta * env.scene.grid.voxel, atol=0.03)
 
 
 @pytest.mark.parametrize("action", ["abc", None, [True, False, True], [1.0, 2.0], [np.nan, 0, 0], {"a": 1}])
