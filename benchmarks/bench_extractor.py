@@ -14,8 +14,8 @@ import torch
 from common import median_ms, report
 from torch import nn
 
-from uav_mujoco.agents.allocator import tune_malloc
 from uav_mujoco.cli_help import HelpFormatter
+from uav_mujoco.training.allocator import tune_malloc
 
 C, R = nn.Conv3d, nn.ReLU
 CANDIDATES = {

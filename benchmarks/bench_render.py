@@ -13,11 +13,11 @@ import gymnasium as gym
 from common import median_ms, report
 
 import uav_mujoco
-from uav_mujoco.baselines import make_baseline
 from uav_mujoco.cli_help import HelpFormatter
-from uav_mujoco.nav_env import make_env
-from uav_mujoco.recording import Overlays, RolloutRenderer
-from uav_mujoco.videos import play_episode, video_fps
+from uav_mujoco.env.baselines import make_baseline
+from uav_mujoco.env.nav_env import make_env
+from uav_mujoco.render.recording import Overlays, RolloutRenderer
+from uav_mujoco.render.videos import play_episode, video_fps
 
 
 def main() -> None:

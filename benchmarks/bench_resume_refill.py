@@ -21,10 +21,11 @@ sys.path.insert(0, str(ROOT))
 
 import torch  # noqa: E402
 
-from uav_mujoco.agents import curriculum  # noqa: E402
-from uav_mujoco.agents.curriculum import AlgorithmRun, RunConfig, resolve_presets  # noqa: E402
-from uav_mujoco.agents.run_state import load_rows  # noqa: E402
 from uav_mujoco.cli_help import HelpFormatter  # noqa: E402
+from uav_mujoco.training import curriculum  # noqa: E402
+from uav_mujoco.training.curriculum import AlgorithmRun  # noqa: E402
+from uav_mujoco.training.run_config import RunConfig, resolve_presets  # noqa: E402
+from uav_mujoco.training.run_state import load_rows  # noqa: E402
 
 
 class Interrupt(Exception):

@@ -16,9 +16,9 @@ import numpy as np
 from common import median_ms, report
 
 from uav_mujoco.cli_help import HelpFormatter
-from uav_mujoco.scene import build_scene
-from uav_mujoco.scene_config import SceneConfig
-from uav_mujoco.scene_reuse import ReusedModel
+from uav_mujoco.scene.build import build_scene
+from uav_mujoco.scene.config import SceneConfig
+from uav_mujoco.scene.reuse import ReusedModel
 
 
 def main() -> None:

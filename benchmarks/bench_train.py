@@ -15,7 +15,7 @@ of the same model is timed; beside its rate each figure gives the shares of that
 updates (``train()``) and in the vector env's ``step()`` (resets included). Every measurement runs in a
 fresh process with torch at 2 threads and OpenMP's default wait policy (what
 ``training/run_curriculum.py --torch-threads auto`` uses on a quiet machine), the glibc malloc tuning of
-``uav_mujoco.agents.allocator`` on. DDPG's tuned preset is measured as committed, with
+``uav_mujoco.training.allocator`` on. DDPG's tuned preset is measured as committed, with
 ``policy.share_extractor = true`` (one extractor trained by the critic, ``DDPGTwoRates``) and with TD3's
 delayed actor (``hyperparameters.policy_delay = 2``, target noise 0.2). An off-policy preset's update
 schedule is the one its curriculum stage trains with: ``gradient_steps`` on permutation 1 (the first stage,
@@ -24,7 +24,7 @@ started from trained weights; ``uav_mujoco.agents.factory.stage_gradient_steps``
 
 The contention part times DQN (tuned, permutation 1) with and without another process keeping one core
 busy, at 2 threads under several OpenMP wait settings and at 1 thread: what ``--torch-threads auto``
-chooses between (``uav_mujoco/agents/threads.py``).
+chooses between (``uav_mujoco/training/threads.py``).
 """
 
 from __future__ import annotations
@@ -49,9 +49,9 @@ def measure(algorithm: str, variant: str, permutation: str, steps: int, changes:
     import torch
     from common import continued_stage
 
-    from uav_mujoco.agents.allocator import tune_malloc
     from uav_mujoco.agents.factory import build_model, make_vec_env, set_stage_schedule
     from uav_mujoco.agents.presets import load_preset, merge
+    from uav_mujoco.training.allocator import tune_malloc
 
     tune_malloc()
     torch.set_num_threads(int(os.environ.get("BENCH_TORCH_THREADS", "2")))

@@ -49,8 +49,8 @@ def main() -> None:
 
     import torch
 
-    from uav_mujoco.agents.allocator import tune_malloc
     from uav_mujoco.agents.factory import build_model, make_vec_env, set_stage_schedule
+    from uav_mujoco.training.allocator import tune_malloc
 
     tune_malloc()
     torch.set_num_threads(args.threads)

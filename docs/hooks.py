@@ -3,8 +3,8 @@ written from the scripts' own ``--help``.
 
 A page links a repository file by its path relative to the page in the repository
 (``../results/evaluation/x.csv`` from ``docs/``); the files are added to the site under its root and the
-links rewritten to match, so a link works both on the Markdown in the repository and in the built site. ``<!-- cli: training/evaluate.py -->`` on a line of its
-own becomes that script's ``--help`` output.
+links rewritten to match, so a link works both on the Markdown in the repository and in the built
+site. ``<!-- cli: training/evaluate.py -->`` on a line of its own becomes that script's ``--help``.
 """
 
 from __future__ import annotations

@@ -16,8 +16,8 @@ from uav_mujoco import UavNavEnv  # noqa: E402
 from uav_mujoco.agents.extractor import VoxelExtractor  # noqa: E402
 from uav_mujoco.agents.factory import ALGORITHM_CLASSES, extractors  # noqa: E402
 from uav_mujoco.agents.presets import VARIANTS, load_preset, merge, parse_assignment, validate  # noqa: E402
+from uav_mujoco.env.sensor import MapConfig  # noqa: E402
 from uav_mujoco.errors import ConfigError  # noqa: E402
-from uav_mujoco.sensor import MapConfig  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPT = ROOT / "training" / "run_curriculum.py"
@@ -379,7 +379,7 @@ def test_update_benchmark_refuses_bad_input_before_building_models(argv, message
 def test_reward_scales_replace_table_one_scales_in_the_env_and_the_saved_settings():
     from uav_mujoco.agents.factory import preset_env
     from uav_mujoco.agents.loading import _model_env, env_meta
-    from uav_mujoco.rewards import REWARD_PRESETS
+    from uav_mujoco.env.rewards import REWARD_PRESETS
 
     preset = merge(load_preset("ddpg", "tuned"), parse_assignment("reward_scales.step=-0.5"))
     reward = preset_env("perm2", preset).unwrapped.config.reward
@@ -456,7 +456,7 @@ def test_ddpg_shared_extractor_is_trained_by_the_critic_alone(tmp_path):
 
 
 def test_thread_governor_drops_to_one_thread_under_load_and_comes_back():
-    from uav_mujoco.agents.threads import ThreadGovernor
+    from uav_mujoco.training.threads import ThreadGovernor
 
     now, machine, cpu, applied = [0.0], [0.0], [0.0], []
     governor = ThreadGovernor(

@@ -11,9 +11,9 @@ torch = pytest.importorskip("torch")
 from stable_baselines3.common.buffers import DictReplayBuffer  # noqa: E402
 
 from uav_mujoco import UavNavEnv  # noqa: E402
-from uav_mujoco.actions import DIRECTIONS, HOVER, direction_index  # noqa: E402
 from uav_mujoco.agents.collision_replay import CollisionReplayBuffer, occupied_neighbours, waypoint_into  # noqa: E402
 from uav_mujoco.agents.presets import load_preset, merge, preset_reward, validate  # noqa: E402
+from uav_mujoco.env.actions import DIRECTIONS, HOVER, direction_index  # noqa: E402
 from uav_mujoco.errors import ConfigError  # noqa: E402
 
 WAYPOINT = {"action_mode": "waypoint", "env": {"waypoint_origin": "voxel"}}

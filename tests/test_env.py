@@ -7,12 +7,12 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 
 from uav_mujoco import ENV_IDS, PERMUTATIONS, UavNavEnv
-from uav_mujoco.actions import DIRECTIONS, HOVER, direction_index
+from uav_mujoco.env.actions import DIRECTIONS, HOVER, direction_index
+from uav_mujoco.env.policies import AStarFollower, fly_episode
+from uav_mujoco.env.rewards import REWARD_PRESETS, TERMS, RewardConfig
+from uav_mujoco.env.sensor import MapConfig
 from uav_mujoco.errors import ConfigError
-from uav_mujoco.policies import AStarFollower, fly_episode
-from uav_mujoco.rewards import REWARD_PRESETS, TERMS, RewardConfig
-from uav_mujoco.scene_config import SceneConfig
-from uav_mujoco.sensor import MapConfig
+from uav_mujoco.scene.config import SceneConfig
 
 TERM_KEYS = [f"reward_{t}" for t in TERMS]
 EPISODE_KEYS = ["is_success", "collision", "path_length", "start_goal_distance", "optimal_path_length", "steps"]

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from uav_mujoco import ENV_IDS, ConfigError, EnvConfig, SceneConfig, UavNavEnv, permutation_config
-from uav_mujoco.actions import DIRECTIONS, HOVER
-from uav_mujoco.moves import MoveTrajectory
-from uav_mujoco.rewards import REWARD_PRESETS
+from uav_mujoco.env.actions import DIRECTIONS, HOVER
+from uav_mujoco.env.moves import MoveTrajectory
+from uav_mujoco.env.rewards import REWARD_PRESETS
 
 ASSETS = Path(__file__).resolve().parent.parent / "assets"
 
@@ -157,8 +157,8 @@ def test_snapped_waypoints_land_on_the_rounded_neighbour_centre():
     ],
 )
 def test_the_astar_follower_flies_every_box_mode(mode, overrides):
-    from uav_mujoco.baselines import make_baseline
-    from uav_mujoco.policies import fly_episode
+    from uav_mujoco.env.baselines import make_baseline
+    from uav_mujoco.env.policies import fly_episode
 
     env = gym.wrappers.TimeLimit(UavNavEnv(permutation="perm2", action_mode=mode, **overrides), 100)
     follower = make_baseline("astar", env)

@@ -14,8 +14,8 @@ from uav_mujoco.agents.evaluation import evaluate, model_policy, outcome
 from uav_mujoco.agents.factory import build_model, make_vec_env
 from uav_mujoco.agents.loading import export_policy, infer_algorithm, load_model, save_model, vecnormalize_path
 from uav_mujoco.agents.presets import load_preset
-from uav_mujoco.baselines import make_baseline
-from uav_mujoco.nav_env import make_env
+from uav_mujoco.env.baselines import make_baseline
+from uav_mujoco.env.nav_env import make_env
 
 ROOT = Path(__file__).resolve().parent.parent
 _spec = importlib.util.spec_from_file_location("evaluate_cli", ROOT / "training" / "evaluate.py")

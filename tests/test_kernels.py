@@ -8,17 +8,17 @@ import mujoco
 import numpy as np
 import pytest
 
-from uav_mujoco import compiled
-from uav_mujoco.env_config import permutation_config
-from uav_mujoco.grid import VoxelGrid
-from uav_mujoco.layout import generate_layout
-from uav_mujoco.movers import MoverSet
-from uav_mujoco.occupancy import rasterise, sphere_voxels, voxelise
-from uav_mujoco.planning import GridPlanner, largest_component
-from uav_mujoco.regions import summed_volume
-from uav_mujoco.scene import _grow_box, _plan_movers, build_scene
-from uav_mujoco.scene_config import SceneConfig
-from uav_mujoco.spawn import sample_episode
+from uav_mujoco.env.config import permutation_config
+from uav_mujoco.env.spawn import sample_episode
+from uav_mujoco.lattice import compiled
+from uav_mujoco.lattice.grid import VoxelGrid
+from uav_mujoco.lattice.occupancy import rasterise, sphere_voxels, voxelise
+from uav_mujoco.lattice.planning import GridPlanner, largest_component
+from uav_mujoco.lattice.regions import summed_volume
+from uav_mujoco.scene.build import _grow_box, _plan_movers, build_scene
+from uav_mujoco.scene.config import SceneConfig
+from uav_mujoco.scene.layout import generate_layout
+from uav_mujoco.scene.movers import MoverSet
 
 pytest.importorskip("numba")
 KERNELS = compiled.kernels()
@@ -135,7 +135,7 @@ def test_spawn_draws_equal_the_reference():
 
 _DIGEST = """
 import hashlib
-from uav_mujoco.nav_env import make_env
+from uav_mujoco.env.nav_env import make_env
 h = hashlib.sha256()
 for name in ("perm3", "complex"):
     env = make_env(name).unwrapped

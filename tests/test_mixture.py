@@ -14,14 +14,14 @@ import pytest
 import torch
 from test_agents import TINY  # the small DQN settings every short training test uses
 
-from uav_mujoco.agents.curriculum import RunConfig
 from uav_mujoco.agents.evaluation import evaluate
 from uav_mujoco.agents.factory import ALGORITHM_CLASSES
 from uav_mujoco.agents.presets import load_preset, merge
-from uav_mujoco.baselines import make_baseline
+from uav_mujoco.env.baselines import make_baseline
+from uav_mujoco.env.mixture import MixedPermutationEnv
+from uav_mujoco.env.nav_env import make_env
 from uav_mujoco.errors import ConfigError
-from uav_mujoco.mixture import MixedPermutationEnv
-from uav_mujoco.nav_env import make_env
+from uav_mujoco.training.run_config import RunConfig
 
 SCRIPT = Path(__file__).resolve().parents[1] / "training" / "run_curriculum.py"
 
@@ -164,16 +164,23 @@ def test_a_mixture_stage_started_from_a_saved_model(tmp_path):
     assert ended.exploration_schedule(0.0) == pytest.approx(0.33)
 
 
+def _checked(**fields) -> RunConfig:
+    config = RunConfig(**fields)  # construction reads no file
+    config.check_init_from()
+    return config
+
+
 def test_init_from_is_checked_where_it_enters(tmp_path):
     first = _curriculum(tmp_path, "a", "perm1")
     assert first.returncode == 0, first.stderr[-3000:]
     source = str(tmp_path / "a" / "dqn" / "stage1_perm1" / "final_model.zip")
     with pytest.raises(ConfigError, match="is a dqn model: it cannot start a ppo run"):
-        RunConfig(algorithms=("ppo",), init_from=source)
+        _checked(algorithms=("ppo",), init_from=source)
     with pytest.raises(ConfigError, match="a model starts one algorithm's run"):
-        RunConfig(algorithms=("ppo", "dqn"), init_from=source)
+        _checked(algorithms=("ppo", "dqn"), init_from=source)
+    RunConfig(algorithms=("dqn",), init_from=str(tmp_path / "missing.zip"))  # no I/O at construction
     with pytest.raises(ConfigError, match="no such file"):
-        RunConfig(algorithms=("dqn",), init_from=str(tmp_path / "missing.zip"))
+        _checked(algorithms=("dqn",), init_from=str(tmp_path / "missing.zip"))
     other = _curriculum(tmp_path, "b", "perm2", "--init-from", source, "--map-channels", "occupancy")
     assert other.returncode == 2
     assert "does not fit this run's dqn envs (Observation spaces do not match" in other.stderr
@@ -187,8 +194,8 @@ def test_init_from_is_checked_where_it_enters(tmp_path):
     ):
         preset = merge(load_preset("dqn"), {"policy": change})
         with pytest.raises(ConfigError, match=re.escape(message)):
-            RunConfig(algorithms=("dqn",), init_from=source, presets={"dqn": preset})
-    RunConfig(
+            _checked(algorithms=("dqn",), init_from=source, presets={"dqn": preset})
+    _checked(
         algorithms=("dqn",),
         init_from=source,
         presets={"dqn": merge(load_preset("dqn"), {"policy": {"conv2_padding": 1}})},

@@ -13,13 +13,13 @@ import pytest
 import trimesh
 from reference import sampled_occupancy
 
-from uav_mujoco.grid import VoxelGrid
-from uav_mujoco.nav_env import UavNavEnv
-from uav_mujoco.occupancy import rasterise, sphere_voxels, voxelise
-from uav_mujoco.planning import OFFSETS
-from uav_mujoco.scene import build_scene
-from uav_mujoco.scene_config import SceneConfig
-from uav_mujoco.sensor import MapConfig, VoxelSensor
+from uav_mujoco.env.nav_env import UavNavEnv
+from uav_mujoco.env.sensor import MapConfig, VoxelSensor
+from uav_mujoco.lattice.grid import VoxelGrid
+from uav_mujoco.lattice.occupancy import rasterise, sphere_voxels, voxelise
+from uav_mujoco.lattice.planning import OFFSETS
+from uav_mujoco.scene.build import build_scene
+from uav_mujoco.scene.config import SceneConfig
 
 
 def _mixed_scene():

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-from uav_mujoco.planning import OFFSETS, GridPlanner, connected_component, erode, largest_component, octile
+from uav_mujoco.lattice.planning import OFFSETS, GridPlanner, connected_component, erode, largest_component, octile
 
 
 def _dijkstra(free: np.ndarray, start, goal) -> float:

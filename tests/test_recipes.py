@@ -15,9 +15,9 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 from uav_mujoco.agents import seeds  # noqa: E402
-from uav_mujoco.agents.curriculum import RunConfig  # noqa: E402
-from uav_mujoco.agents.recipe import load_recipe, parse_recipe  # noqa: E402
 from uav_mujoco.errors import ConfigError  # noqa: E402
+from uav_mujoco.training.recipe import load_recipe, parse_recipe  # noqa: E402
+from uav_mujoco.training.run_config import RunConfig  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPT = ROOT / "training" / "run_curriculum.py"
@@ -242,7 +242,7 @@ def test_the_main_job_is_argparses_defaults_and_a_seed_changes_only_the_seed():
     seeded = script.build_config(p.parse_args(["--seed", "1"]), p)
     differ = {k for k, v in asdict(main).items() if asdict(seeded)[k] != v}
     assert differ == {"seed"}
-    from uav_mujoco.agents.recipe_run import RECIPE_FILE
+    from uav_mujoco.training.recipe_run import RECIPE_FILE
 
     assert script.RECIPE_FILE == RECIPE_FILE  # the CLI spots a recipe run without importing torch
     help_text = " ".join(p.format_help().split())

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 import uav_mujoco
-from uav_mujoco.policies import AStarFollower
-from uav_mujoco.recording import Overlays, RolloutRenderer
-from uav_mujoco.videos import contact_sheet, play_episode, write_video
+from uav_mujoco.env.policies import AStarFollower
+from uav_mujoco.render.recording import Overlays, RolloutRenderer
+from uav_mujoco.render.videos import contact_sheet, play_episode, write_video
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -74,8 +74,8 @@ def test_overlays_add_the_expected_geoms():
     with RolloutRenderer(env, 320, 240, "chase", Overlays(goal=False, trail=True, voxels=False)) as r:
         r.frame()
         assert r.added_geoms == 0  # one trail point: no segment yet
-        env.step(uav_mujoco.actions.direction_index((0, 0, 1)))
-        env.step(uav_mujoco.actions.direction_index((1, 0, 0)))
+        env.step(uav_mujoco.env.actions.direction_index((0, 0, 1)))
+        env.step(uav_mujoco.env.actions.direction_index((1, 0, 0)))
         r.frame()
         r.frame()
         assert r.added_geoms == 1
@@ -162,10 +162,11 @@ def test_record_cli_without_gl_exits_with_the_clear_error(tmp_path):
 
 
 def test_curriculum_video_is_skipped_when_rendering_is_unavailable(monkeypatch, tmp_path):
-    from uav_mujoco import gl, videos
+    from uav_mujoco import gl
+    from uav_mujoco.render import videos
 
     monkeypatch.setattr(gl, "_failure", ("bogus", RuntimeError("simulated")))
-    from uav_mujoco.nav_env import make_env
+    from uav_mujoco.env.nav_env import make_env
 
     with pytest.warns(RuntimeWarning, match="no video recorded"):
         assert videos.record_policy_video(lambda obs: 13, make_env("perm1"), tmp_path / "v.mp4", seed=0) is None
@@ -216,7 +217,7 @@ def test_wire_voxel_style_draws_the_same_boxes_as_outlines():
 
 
 def test_rendering_leaves_the_observations_unchanged():
-    from uav_mujoco.sensor import MapConfig
+    from uav_mujoco.env.sensor import MapConfig
 
     cfg = MapConfig(channels=("occupancy", "movers", "previous"))
     plain = gym.make(uav_mujoco.ENV_IDS["perm3"], map=cfg)
@@ -232,7 +233,7 @@ def test_rendering_leaves_the_observations_unchanged():
 
 
 def test_smooth_playback_renders_the_physics_states_inside_each_step():
-    from uav_mujoco.videos import frame_every, video_fps
+    from uav_mujoco.render.videos import frame_every, video_fps
 
     env = gym.make(uav_mujoco.ENV_IDS["perm1"])
     follower = AStarFollower(env)
@@ -254,7 +255,7 @@ def test_smooth_playback_renders_the_physics_states_inside_each_step():
 
 
 def test_captions_carry_the_episode_and_change_with_the_outcome():
-    from uav_mujoco.video_layout import OUTCOME_COLOURS, band_height, caption
+    from uav_mujoco.render.video_layout import OUTCOME_COLOURS, band_height, caption
 
     frame = np.full((120, 160, 3), 90, dtype=np.uint8)
     band = band_height(160)
@@ -281,7 +282,7 @@ def test_captions_carry_the_episode_and_change_with_the_outcome():
 
 
 def test_montage_tiles_episodes_into_a_grid():
-    from uav_mujoco.video_layout import tile
+    from uav_mujoco.render.video_layout import tile
 
     videos = [[np.full((20, 30, 3), 10 * (i + 1), np.uint8)] * n for i, n in enumerate((3, 5, 2))]
     grid = tile(videos)

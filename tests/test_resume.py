@@ -17,9 +17,10 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from uav_mujoco.agents import run_state  # noqa: E402
-from uav_mujoco.agents.curriculum import AlgorithmRun, RunConfig, resolve_presets  # noqa: E402
-from uav_mujoco.agents.run_state import RunFolderError  # noqa: E402
+from uav_mujoco.training import run_state  # noqa: E402
+from uav_mujoco.training.curriculum import AlgorithmRun  # noqa: E402
+from uav_mujoco.training.run_config import RunConfig, resolve_presets  # noqa: E402
+from uav_mujoco.training.run_state import RunFolderError  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPT = ROOT / "training" / "run_curriculum.py"
@@ -82,7 +83,7 @@ def _interrupt(monkeypatch, where: str, when: str, nth: int) -> None:
     if where == "write_rows":
         target, name = run_state, "write_rows"
     elif where == "on_step":
-        from uav_mujoco.agents import curriculum
+        from uav_mujoco.training import curriculum
 
         target, name = curriculum.StageCallback, "_on_step"
     else:

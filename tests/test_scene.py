@@ -6,9 +6,9 @@ import pytest
 
 from uav_mujoco.errors import ConfigError
 from uav_mujoco.export import ASSETS, export_assets, write_spec
-from uav_mujoco.scene import build_scene
-from uav_mujoco.scene_config import SceneConfig, UavConfig
-from uav_mujoco.uav_body import UAV_COLLISION
+from uav_mujoco.scene.build import build_scene
+from uav_mujoco.scene.config import SceneConfig, UavConfig
+from uav_mujoco.scene.uav_body import UAV_COLLISION
 
 KINDS = [("empty", 0), ("static", 4), ("complex", 10)]
 

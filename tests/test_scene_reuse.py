@@ -8,11 +8,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from uav_mujoco.env_config import permutation_config
-from uav_mujoco.nav_env import UavNavEnv
-from uav_mujoco.scene import build_scene
-from uav_mujoco.scene_config import SceneConfig
-from uav_mujoco.scene_reuse import ReusedModel
+from uav_mujoco.env.config import permutation_config
+from uav_mujoco.env.nav_env import UavNavEnv
+from uav_mujoco.scene.build import build_scene
+from uav_mujoco.scene.config import SceneConfig
+from uav_mujoco.scene.reuse import ReusedModel
 
 GEOM_FIELDS = ("geom_pos", "geom_quat", "geom_size", "geom_aabb", "geom_rbound")
 CONFIGS = [SceneConfig(kind="static"), SceneConfig(kind="complex", n_movers=4), permutation_config("perm6").scene]

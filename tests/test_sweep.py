@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from uav_mujoco.agents.sweep_config import SweepConfig, load_sweep, sweep_from_dict
-from uav_mujoco.agents.sweep_report import bootstrap_ci, iqm
 from uav_mujoco.errors import ConfigError
+from uav_mujoco.training.sweep_config import SweepConfig, load_sweep, sweep_from_dict
+from uav_mujoco.training.sweep_report import bootstrap_ci, iqm
 
 ROOT = Path(__file__).resolve().parent.parent
 SWEEP = ROOT / "training" / "sweep.py"

@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 
 import uav_mujoco  # noqa: F401  (settles MUJOCO_GL before mujoco is imported)
-from uav_mujoco.agents.reporting import Reporter, evaluation_line, results_table, stage_rows
-from uav_mujoco.baselines import make_baseline
-from uav_mujoco.nav_env import make_env
-from uav_mujoco.policies import fly_episode
-from uav_mujoco.recording import RolloutRenderer
+from uav_mujoco.env.baselines import make_baseline
+from uav_mujoco.env.nav_env import make_env
+from uav_mujoco.env.policies import fly_episode
+from uav_mujoco.render.recording import RolloutRenderer
+from uav_mujoco.training.reporting import Reporter, evaluation_line, results_table, stage_rows
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -179,7 +179,7 @@ def test_the_chase_camera_keeps_the_uav_in_view():
 
 
 def test_voxel_boxes_between_the_camera_and_the_uav_are_not_drawn():
-    from uav_mujoco.recording import _segment_hits_box
+    from uav_mujoco.render.recording import _segment_hits_box
 
     a, b = np.zeros(3), np.array([2.0, 0.0, 0.0])
     assert _segment_hits_box(a, b, np.array([1.0, 0.0, 0.0]), np.full(3, 0.2))
@@ -188,10 +188,10 @@ def test_voxel_boxes_between_the_camera_and_the_uav_are_not_drawn():
 
 
 def test_previews_place_the_uav_in_free_space():
+    from uav_mujoco.env.spawn import free_point_near
     from uav_mujoco.preview import PREVIEW_UAV
-    from uav_mujoco.scene import build_scene
-    from uav_mujoco.scene_config import SceneConfig
-    from uav_mujoco.spawn import free_point_near
+    from uav_mujoco.scene.build import build_scene
+    from uav_mujoco.scene.config import SceneConfig
 
     for kind in ("static", "complex"):
         scene = build_scene(SceneConfig(kind=kind, n_movers=4), np.random.default_rng(0))

@@ -14,9 +14,9 @@ import argparse
 import shutil
 from pathlib import Path
 
-from uav_mujoco.agents.plots import plot_curves
-from uav_mujoco.agents.run_state import load_rows
 from uav_mujoco.cli_help import HelpFormatter
+from uav_mujoco.training.plots import plot_curves
+from uav_mujoco.training.run_state import load_rows
 
 
 def main() -> int:

@@ -58,8 +58,8 @@ def _list(value: str, allowed: tuple[str, ...], flag: str) -> list[str]:
 
 
 def parser() -> argparse.ArgumentParser:
-    from uav_mujoco.actions import MODE_NAMES
     from uav_mujoco.agents.seeds import SPLIT_START
+    from uav_mujoco.env.actions import MODE_NAMES
 
     p = argparse.ArgumentParser(prog="evaluate.py", description=__doc__, formatter_class=HelpFormatter)
     p.add_argument(
@@ -133,8 +133,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def policies(args):
     """(name, factory(permutation) -> (env, policy, on_start)) for every model and baseline asked for."""
     from uav_mujoco.agents.pretrained import load_policy
-    from uav_mujoco.baselines import make_baseline
-    from uav_mujoco.nav_env import make_env
+    from uav_mujoco.env.baselines import make_baseline
+    from uav_mujoco.env.nav_env import make_env
 
     out = []
     for source in args.model:

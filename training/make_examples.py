@@ -50,8 +50,8 @@ def make_previews(out: Path) -> list[Path]:
     import numpy as np
 
     from uav_mujoco.preview import preview_frame, save_png
-    from uav_mujoco.scene import build_scene
-    from uav_mujoco.scene_config import SceneConfig
+    from uav_mujoco.scene.build import build_scene
+    from uav_mujoco.scene.config import SceneConfig
 
     written = []
     for kind, movers in PREVIEWS:
@@ -63,9 +63,9 @@ def make_previews(out: Path) -> list[Path]:
 
 def make_gifs(out: Path) -> list[Path]:
     from uav_mujoco.agents.evaluation import flight, outcome
-    from uav_mujoco.baselines import BASELINES
-    from uav_mujoco.recording import Overlays, RolloutRenderer
-    from uav_mujoco.videos import play_episode, video_fps, write_video
+    from uav_mujoco.env.baselines import BASELINES
+    from uav_mujoco.render.recording import Overlays, RolloutRenderer
+    from uav_mujoco.render.videos import play_episode, video_fps, write_video
 
     written = []
     for name, source, permutation, seed in GIFS:
@@ -86,8 +86,8 @@ def make_gifs(out: Path) -> list[Path]:
 
 def make_videos(out: Path) -> list[Path]:
     from uav_mujoco.agents.evaluation import flight, outcome
-    from uav_mujoco.recording import RolloutRenderer
-    from uav_mujoco.videos import play_episode, video_fps, write_video
+    from uav_mujoco.render.recording import RolloutRenderer
+    from uav_mujoco.render.videos import play_episode, video_fps, write_video
 
     written = []
     for name, source, permutation, seed in VIDEOS:

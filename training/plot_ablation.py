@@ -28,8 +28,8 @@ def main(argv: list[str] | None = None) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from uav_mujoco.agents.run_state import load_rows
     from uav_mujoco.atomic import atomic_path
+    from uav_mujoco.training.run_state import load_rows
 
     curriculum, direct = load_rows(args.curriculum), load_rows(args.direct)
     last = curriculum[-1]["permutation"]

@@ -21,7 +21,7 @@ if str(ROOT) not in sys.path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from uav_mujoco.env_config import PERMUTATIONS
+    from uav_mujoco.env.config import PERMUTATIONS
 
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     parser.add_argument("--model", required=True, help="a model .zip or a policy folder")
@@ -38,7 +38,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--model={args.model!r} is invalid: no such file or folder")
 
     from uav_mujoco.agents.evaluation import flight
-    from uav_mujoco.policies import fly_episode, outcome
+    from uav_mujoco.env.policies import fly_episode, outcome
 
     try:  # the evaluation's own loader: the model's env, its VecNormalize statistics, deterministic actions
         env, policy, on_start, _ = flight(args.model, args.permutation)

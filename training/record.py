@@ -23,10 +23,10 @@ from uav_mujoco.cli_help import HelpFormatter
 
 
 def parser() -> argparse.ArgumentParser:
-    from uav_mujoco.baselines import BASELINES
-    from uav_mujoco.env_config import PERMUTATIONS
+    from uav_mujoco.env.baselines import BASELINES
+    from uav_mujoco.env.config import PERMUTATIONS
     from uav_mujoco.paths import VIDEOS
-    from uav_mujoco.recording import CAMERAS
+    from uav_mujoco.render.recording import CAMERAS
 
     p = argparse.ArgumentParser(prog="record.py", description=__doc__, formatter_class=HelpFormatter)
     p.add_argument(
@@ -69,7 +69,7 @@ def _policy(p: argparse.ArgumentParser, source: str | Path, permutation: str, se
 
 
 def main(argv: list[str] | None = None) -> int:
-    from uav_mujoco.baselines import BASELINES
+    from uav_mujoco.env.baselines import BASELINES
 
     p = parser()
     args = p.parse_args(argv)
@@ -91,11 +91,11 @@ def main(argv: list[str] | None = None) -> int:
     if not args.fps >= 0 or args.fps > 1000:
         p.error(f"--fps={args.fps} is invalid: must be in [0, 1000] (0: one frame per env step)")
 
+    from uav_mujoco.env.policies import outcome
     from uav_mujoco.gl import RenderingUnavailable
-    from uav_mujoco.policies import outcome
-    from uav_mujoco.recording import Overlays, RolloutRenderer
-    from uav_mujoco.video_layout import tile
-    from uav_mujoco.videos import contact_sheet, play_episode, video_fps, write_video
+    from uav_mujoco.render.recording import Overlays, RolloutRenderer
+    from uav_mujoco.render.video_layout import tile
+    from uav_mujoco.render.videos import contact_sheet, play_episode, video_fps, write_video
 
     fps = args.fps or None
     overlays = Overlays(

@@ -27,9 +27,9 @@ import sys
 import tomllib
 from pathlib import Path
 
-from uav_mujoco.agents.allocator import tune_malloc
-from uav_mujoco.agents.threads import parse_threads
 from uav_mujoco.cli_help import HelpFormatter
+from uav_mujoco.training.allocator import tune_malloc
+from uav_mujoco.training.threads import parse_threads
 
 MAIN_JOB_STEPS = "ppo=60000,dqn=12000,ddpg=12000"
 MAIN_JOB_CONFIG = Path(__file__).resolve().with_name("main_job.toml")
@@ -68,8 +68,8 @@ def parse_steps(text: str) -> tuple[int, dict[str, int]]:
 
 def parser() -> argparse.ArgumentParser:
     from uav_mujoco.agents.presets import ALGORITHMS
-    from uav_mujoco.env_config import PERMUTATIONS
-    from uav_mujoco.sensor import MAP_CHANNELS
+    from uav_mujoco.env.config import PERMUTATIONS
+    from uav_mujoco.env.sensor import MAP_CHANNELS
 
     p = argparse.ArgumentParser(prog="run_curriculum.py", description=__doc__, formatter_class=HelpFormatter)
     p.add_argument("--algo", default="all", help=f"one of {', '.join(ALGORITHMS)}, a comma list, or 'all'")
@@ -169,9 +169,9 @@ def parser() -> argparse.ArgumentParser:
 
 
 def build_config(args: argparse.Namespace, p: argparse.ArgumentParser):
-    from uav_mujoco.agents.curriculum import RunConfig, resolve_presets
     from uav_mujoco.agents.presets import ALGORITHMS, deep_update, split_assignments
     from uav_mujoco.errors import ConfigError
+    from uav_mujoco.training.run_config import RunConfig, resolve_presets
 
     algorithms = ALGORITHMS if args.algo == "all" else tuple(a.strip() for a in args.algo.split(","))
     for a in algorithms:
@@ -198,7 +198,7 @@ def build_config(args: argparse.Namespace, p: argparse.ArgumentParser):
             count = parse_threads(args.torch_threads)
         except (argparse.ArgumentTypeError, ValueError) as error:
             p.error(str(error))
-        return RunConfig(
+        config = RunConfig(
             algorithms=tuple(algorithms),
             stages=tuple(s.strip() for s in args.stages.split(",")),
             steps_per_stage=steps,
@@ -216,6 +216,8 @@ def build_config(args: argparse.Namespace, p: argparse.ArgumentParser):
             init_from=args.init_from,
             torch_threads="auto" if count is None else count,
         )
+        config.check_init_from()  # reads the model file: here, where --init-from enters
+        return config
     except (ConfigError, tomllib.TOMLDecodeError) as error:
         p.error(str(error))
 
@@ -249,8 +251,8 @@ def given_flags(argv: list[str]) -> list[str]:
 
 def resume_config(args: argparse.Namespace, argv: list[str], p: argparse.ArgumentParser):
     """The stored RunConfig of ``--resume``; flags that contradict it are refused, naming stored values."""
-    from uav_mujoco.agents.curriculum import RunConfig
-    from uav_mujoco.agents.run_state import RunFolderError
+    from uav_mujoco.training.run_config import RunConfig
+    from uav_mujoco.training.run_state import RunFolderError
 
     run_dir = args.resume
     config_file = run_dir / "config.json"
@@ -319,7 +321,7 @@ def new_run_dir(requested: Path | None, p: argparse.ArgumentParser) -> Path:
 
 
 RECIPE_FILE = "recipe.toml"
-"""What marks a recipe run folder (``uav_mujoco.agents.recipe_run.RECIPE_FILE``)."""
+"""What marks a recipe run folder (``uav_mujoco.training.recipe_run.RECIPE_FILE``)."""
 RECIPE_FLAGS = ("--recipe", "--cap-steps", "--run-dir", "--resume", "--no-progress", "--no-video")
 """Flags that may go with --recipe; the recipe sets everything else."""
 
@@ -328,7 +330,7 @@ def set_threads(value: int | str) -> None:
     """Torch's thread count for the whole run: fixed, or the load-following governor for 'auto'."""
     import torch
 
-    from uav_mujoco.agents import threads as torch_threads
+    from uav_mujoco.training import threads as torch_threads
 
     count = parse_threads(str(value))
     if count is None:  # a team of 2 threads waits on a preempted one next to any busy process: 1 then
@@ -354,10 +356,10 @@ def recipe_source(path: Path) -> str:
 
 def recipe_main(args: argparse.Namespace, argv: list[str], p: argparse.ArgumentParser) -> int:
     """--recipe FILE (a new run) or --resume RUN of a recipe run."""
-    from uav_mujoco.agents.recipe import load_recipe, parse_recipe
-    from uav_mujoco.agents.recipe_run import run_recipe
-    from uav_mujoco.agents.run_state import RunFolderError
     from uav_mujoco.errors import ConfigError
+    from uav_mujoco.training.recipe import load_recipe, parse_recipe
+    from uav_mujoco.training.recipe_run import run_recipe
+    from uav_mujoco.training.run_state import RunFolderError
 
     others = [f for f in given_flags(argv) if f not in RECIPE_FLAGS]
     if others:
@@ -406,8 +408,8 @@ def main(argv: list[str] | None = None) -> int:
         return recipe_main(args, argv, p)
     if args.cap_steps is not None:
         p.error("--cap-steps goes with --recipe only")
-    from uav_mujoco.agents.run_state import RunFolderError
     from uav_mujoco.errors import ConfigError
+    from uav_mujoco.training.run_state import RunFolderError
 
     if args.resume is not None:
         config, run_dir = resume_config(args, argv, p)
@@ -422,7 +424,7 @@ def main(argv: list[str] | None = None) -> int:
         config = build_config(args, p)
         run_dir = new_run_dir(args.run_dir, p)
     set_threads(config.torch_threads)
-    from uav_mujoco.agents.curriculum import run_curriculum
+    from uav_mujoco.training.curriculum import run_curriculum
 
     command = shlex.join(["python", "training/run_curriculum.py", *argv])
     print(f"run folder: {run_dir}", flush=True)
@@ -430,7 +432,7 @@ def main(argv: list[str] | None = None) -> int:
         results = run_curriculum(config, run_dir, command=command, progress_bar=not args.no_progress)
     except (RunFolderError, ConfigError) as error:
         p.error(str(error))
-    from uav_mujoco.agents.reporting import results_table
+    from uav_mujoco.training.reporting import results_table
 
     print(
         f"\nfinal evaluation of each stage ({config.eval_episodes} held-out episodes; "
@@ -438,7 +440,7 @@ def main(argv: list[str] | None = None) -> int:
         flush=True,
     )
     if not args.no_compare:
-        from uav_mujoco.agents.comparison import comparison_table
+        from uav_mujoco.training.comparison import comparison_table
 
         print(comparison_table(config, run_dir, results), flush=True)
     return 0

@@ -66,7 +66,7 @@ def run_trial(config: dict) -> None:
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="sweep.py", description=__doc__, formatter_class=HelpFormatter)
-    p.add_argument("sweep", nargs="?", type=Path, help="a sweep TOML file (see uav_mujoco/agents/sweep_config.py)")
+    p.add_argument("sweep", nargs="?", type=Path, help="a sweep TOML file (see uav_mujoco/training/sweep_config.py)")
     p.add_argument("--out", type=Path, help="sweep folder (default: runs/sweeps/<name>)")
     p.add_argument("--resume", type=Path, metavar="SWEEP", help="continue the sweep in this folder")
     p.add_argument("--address", help="an existing Ray cluster (e.g. 'auto'); default: start a local Ray")
@@ -75,8 +75,8 @@ def parser() -> argparse.ArgumentParser:
 
 
 def _load(p: argparse.ArgumentParser, args: argparse.Namespace):
-    from uav_mujoco.agents.sweep_config import load_sweep, sweep_from_dict
     from uav_mujoco.errors import ConfigError
+    from uav_mujoco.training.sweep_config import load_sweep, sweep_from_dict
 
     try:
         if args.resume is not None:
@@ -146,7 +146,7 @@ def main(argv: list[str] | None = None) -> int:
     results = tuner.fit()
     ray.shutdown()
     failed = [r for r in results if r.error is not None]
-    from uav_mujoco.agents.sweep_report import write_report
+    from uav_mujoco.training.sweep_report import write_report
 
     print(write_report(folder), flush=True)
     if failed:

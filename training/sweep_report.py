@@ -26,7 +26,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if not (args.sweep / "sweep.json").exists():
         p.error(f"{args.sweep} is not a sweep folder: it holds no sweep.json")
-    from uav_mujoco.agents.sweep_report import write_report
+    from uav_mujoco.training.sweep_report import write_report
 
     path = write_report(args.sweep)
     print(path.read_text(), end="")

@@ -7,7 +7,7 @@ tunnels).
 
 from __future__ import annotations
 
-from . import gl
+from uav_mujoco import gl
 
 # Offscreen rendering works without a display or GPU through EGL (Mesa); MuJoCo reads MUJOCO_GL when it
 # is first imported, so it is settled here, before any other import of mujoco (see gl.prepare).
@@ -15,13 +15,13 @@ gl.prepare()
 
 import gymnasium as gym  # noqa: E402
 
-from .env_config import PERMUTATIONS, EnvConfig, Permutation, permutation_config  # noqa: E402
-from .errors import ConfigError, LayoutError  # noqa: E402
-from .nav_env import UavNavEnv  # noqa: E402
-from .rewards import REWARD_PRESETS, RewardConfig  # noqa: E402
-from .scene import Scene, build_scene  # noqa: E402
-from .scene_config import SceneConfig, UavConfig  # noqa: E402
-from .sensor import MapConfig, VoxelSensor  # noqa: E402
+from uav_mujoco.env.config import PERMUTATIONS, EnvConfig, Permutation, permutation_config  # noqa: E402
+from uav_mujoco.env.nav_env import UavNavEnv  # noqa: E402
+from uav_mujoco.env.rewards import REWARD_PRESETS, RewardConfig  # noqa: E402
+from uav_mujoco.env.sensor import MapConfig, VoxelSensor  # noqa: E402
+from uav_mujoco.errors import ConfigError, LayoutError  # noqa: E402
+from uav_mujoco.scene.build import Scene, build_scene  # noqa: E402
+from uav_mujoco.scene.config import SceneConfig, UavConfig  # noqa: E402
 
 __version__ = "0.1.0"
 
@@ -33,7 +33,7 @@ def _register() -> None:
         if env_id not in gym.registry:
             gym.register(
                 id=env_id,
-                entry_point="uav_mujoco.nav_env:UavNavEnv",
+                entry_point="uav_mujoco.env.nav_env:UavNavEnv",
                 kwargs={"permutation": name},
                 max_episode_steps=PERMUTATIONS[name].max_episode_steps,
             )
@@ -45,7 +45,7 @@ _register()
 def load_policy(source):
     """A trained policy and the env it flies: ``load_policy("dqn").make_env("perm6")`` (a committed policy
     by name, a policy folder or a model zip; ``uav_mujoco.agents.pretrained``). Needs the ``train`` extra."""
-    from .agents.pretrained import load_policy as load
+    from uav_mujoco.agents.pretrained import load_policy as load
 
     return load(source)
 

@@ -18,15 +18,15 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from .atomic import atomic_folder
-from .cli_help import HelpFormatter
-from .env_config import PERMUTATIONS, permutation_config
-from .errors import ConfigError
-from .meshes import quadrotor_mesh
-from .scene import build_scene
-from .scene_config import SCENE_KINDS, SceneConfig, UavConfig
-from .spawn import sample_episode
-from .uav_body import UAV_MESH, UAV_SPAN, add_mover, add_uav, configure_physics
+from uav_mujoco.atomic import atomic_folder
+from uav_mujoco.cli_help import HelpFormatter
+from uav_mujoco.env.config import PERMUTATIONS, permutation_config
+from uav_mujoco.env.spawn import sample_episode
+from uav_mujoco.errors import ConfigError
+from uav_mujoco.scene.build import build_scene
+from uav_mujoco.scene.config import SCENE_KINDS, SceneConfig, UavConfig
+from uav_mujoco.scene.meshes import quadrotor_mesh
+from uav_mujoco.scene.uav_body import UAV_MESH, UAV_SPAN, add_mover, add_uav, configure_physics
 
 ASSETS = Path(__file__).resolve().parent.parent / "assets"
 MESH_DIR = "meshes"

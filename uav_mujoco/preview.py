@@ -14,14 +14,14 @@ import imageio.v3 as iio
 import mujoco
 import numpy as np
 
-from .atomic import write_bytes_atomic
-from .cli_help import HelpFormatter
-from .errors import ConfigError
-from .gl import RenderingUnavailable, fast_render_flags, make_renderer
-from .paths import PREVIEWS
-from .scene import Scene, build_scene
-from .scene_config import SCENE_KINDS, SceneConfig
-from .spawn import free_point_near
+from uav_mujoco.atomic import write_bytes_atomic
+from uav_mujoco.cli_help import HelpFormatter
+from uav_mujoco.env.spawn import free_point_near
+from uav_mujoco.errors import ConfigError
+from uav_mujoco.gl import RenderingUnavailable, fast_render_flags, make_renderer
+from uav_mujoco.paths import PREVIEWS
+from uav_mujoco.scene.build import Scene, build_scene
+from uav_mujoco.scene.config import SCENE_KINDS, SceneConfig
 
 
 def render_scene(

@@ -28,7 +28,7 @@ import torch as th
 from stable_baselines3.common.buffers import DictReplayBuffer
 from stable_baselines3.common.type_aliases import DictReplayBufferSamples
 
-from ..actions import DIRECTIONS, HOVER
+from uav_mujoco.env.actions import DIRECTIONS, HOVER
 
 # The 3x3x3 block around the map's centre, flattened, is in the order of the 27 moves (``actions``):
 # the UAV's own voxel is at HOVER's index.

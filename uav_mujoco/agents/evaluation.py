@@ -12,8 +12,8 @@ from typing import Callable
 import gymnasium as gym
 import numpy as np
 
-from ..policies import fly_episode, outcome
-from .seeds import TRAINER_EVAL_START
+from uav_mujoco.agents.seeds import TRAINER_EVAL_START
+from uav_mujoco.env.policies import fly_episode, outcome
 
 EVAL_SEED_BASE = TRAINER_EVAL_START
 """The trainer's evaluation episodes are seeds EVAL_SEED_BASE + i, in the validation range (``seeds``)."""
@@ -97,9 +97,9 @@ def flight(source, permutation: str, seed: int = 0) -> tuple:
     """(env, policy, on_start, name) for a baseline name (``baselines.BASELINES``) or a trained policy
     (``pretrained.load_policy``: a committed name, a policy folder or a zip, flown in the env it was
     trained in); ValueError names an unreadable one."""
-    from ..baselines import BASELINES, make_baseline
-    from ..nav_env import make_env
-    from .pretrained import load_policy
+    from uav_mujoco.agents.pretrained import load_policy
+    from uav_mujoco.env.baselines import BASELINES, make_baseline
+    from uav_mujoco.env.nav_env import make_env
 
     if str(source) in BASELINES:
         env = make_env(permutation)

@@ -15,13 +15,13 @@ from stable_baselines3.common.utils import polyak_update
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
 from torch import nn
 
-from ..nav_env import make_env
-from ..sensor import MapConfig
-from .collision_replay import CollisionReplayBuffer
-from .extractor import VoxelExtractor
-from .occupancy_penalty import occupied_share
-from .presets import DEFAULT_CONV2_PADDING, preset_reward
-from .seeds import ENV_SEED_STRIDE
+from uav_mujoco.agents.collision_replay import CollisionReplayBuffer
+from uav_mujoco.agents.extractor import VoxelExtractor
+from uav_mujoco.agents.occupancy_penalty import occupied_share
+from uav_mujoco.agents.presets import DEFAULT_CONV2_PADDING, preset_reward
+from uav_mujoco.agents.seeds import ENV_SEED_STRIDE
+from uav_mujoco.env.nav_env import make_env
+from uav_mujoco.env.sensor import MapConfig
 
 
 class DDPGTwoRates(DDPG):

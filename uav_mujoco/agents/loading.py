@@ -15,9 +15,9 @@ from typing import Any
 
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-from ..atomic import atomic_path, write_bytes_atomic
-from .factory import ALGORITHM_CLASSES, preset_env
-from .presets import DEFAULT_CONV2_PADDING, ENV_FIXED
+from uav_mujoco.agents.factory import ALGORITHM_CLASSES, preset_env
+from uav_mujoco.agents.presets import DEFAULT_CONV2_PADDING, ENV_FIXED
+from uav_mujoco.atomic import atomic_path, write_bytes_atomic
 
 POLICY_FILE = "policy.json"
 MODEL_FILE = "model.zip"
@@ -108,7 +108,7 @@ class LoadedModel:
 def _model_env(permutation: str, algorithm: str, meta: dict):
     """The preset's env recipe (``factory.preset_env``) from a model's saved settings; policy folders saved
     before reward and action mode were recorded fly the algorithm's Table I reward and action mode."""
-    from ..env_config import ALGORITHM_PRESETS
+    from uav_mujoco.env.config import ALGORITHM_PRESETS
 
     reward, mode = ALGORITHM_PRESETS[algorithm]
     settings = {"reward": reward, "action_mode": mode, **{k: meta[k] for k in ENV_KEYS if k in meta}}

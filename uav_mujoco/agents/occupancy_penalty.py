@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import torch as th
 
-from .collision_replay import occupied_neighbours
+from uav_mujoco.agents.collision_replay import occupied_neighbours
 
 
 def axis_weights(u: th.Tensor) -> th.Tensor:

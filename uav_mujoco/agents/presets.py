@@ -7,7 +7,7 @@ import tomllib
 from importlib import resources
 from typing import Any
 
-from ..errors import ConfigError
+from uav_mujoco.errors import ConfigError
 
 ALGORITHMS = ("ppo", "dqn", "ddpg")
 ACTION_MODES = {"ppo": ("discrete", "continuous", "waypoint"), "dqn": ("discrete",), "ddpg": ("continuous", "waypoint")}
@@ -123,12 +123,12 @@ def validate(preset: dict[str, Any]) -> None:
             f"action_mode={mode!r} does not fit {algorithm}: it takes "
             f"{' or '.join(repr(m) for m in ACTION_MODES[algorithm])}"
         )
-    from ..rewards import REWARD_PRESETS
+    from uav_mujoco.env.rewards import REWARD_PRESETS
 
     if preset.get("reward") not in REWARD_PRESETS:
         raise ConfigError(f"reward={preset.get('reward')!r} is invalid: must be one of {', '.join(REWARD_PRESETS)}")
     preset_reward(preset)  # the reward's own checks: known fields, finite scales
-    from ..sensor import MAP_CHANNELS, MapConfig
+    from uav_mujoco.env.sensor import MAP_CHANNELS, MapConfig
 
     channels = preset.get("map_channels", ["occupancy"])
     if not isinstance(channels, (list, tuple)):
@@ -137,7 +137,7 @@ def validate(preset: dict[str, Any]) -> None:
         )
     MapConfig(channels=tuple(channels))  # the map's own check: known, distinct, non-empty
     env = preset.get(ENV_TABLE, {})
-    from ..env_config import EnvConfig
+    from uav_mujoco.env.config import EnvConfig
 
     fixed = sorted(set(env) & set(ENV_FIXED))
     if fixed:
@@ -233,7 +233,7 @@ def preset_reward(preset: dict[str, Any]):
     """The RewardConfig a preset trains with: its Table I preset ``reward`` with ``reward_scales`` applied."""
     from dataclasses import fields, replace
 
-    from ..rewards import RewardConfig
+    from uav_mujoco.env.rewards import RewardConfig
 
     scales = preset.get(REWARD_TABLE, {})
     valid = [f.name for f in fields(RewardConfig)]

@@ -13,9 +13,9 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError
-from .evaluation import predict_action
-from .loading import MODEL_FILE, POLICY_FILE, LoadedModel, load_model
+from uav_mujoco.agents.evaluation import predict_action
+from uav_mujoco.agents.loading import MODEL_FILE, POLICY_FILE, LoadedModel, load_model
+from uav_mujoco.errors import ConfigError
 
 COMMITTED = ("ppo", "dqn", "ddpg")
 """The committed policies, by name (``results/policies/<name>``)."""

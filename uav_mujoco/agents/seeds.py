@@ -14,7 +14,7 @@ Episode ``i`` of a split is seed ``start + i``: every policy evaluated on a spli
 
 from __future__ import annotations
 
-from ..errors import ConfigError
+from uav_mujoco.errors import ConfigError
 
 TRAINING = range(0, 1_000_000)
 VALIDATION = range(1_000_000, 50_000_000)

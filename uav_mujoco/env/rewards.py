@@ -1,0 +1,84 @@
+"""Reward of Eq. 2, R = R_goal + R_collision + R_dist + R_time + R_step, as small unscaled terms.
+
+Each term returns an unscaled value; ``RewardConfig`` holds the scales (with their signs). The presets
+hold exactly the paper's Table I values. One term is not in the paper: ``revisit`` (scale 0 in every
+preset), a cost for ending a step in a voxel the UAV has already been in, which makes a loop between
+voxels cost more than the living penalty alone.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from uav_mujoco.errors import check_choice, fail
+
+TERMS = ("goal", "collision", "dist", "time", "step", "revisit")
+
+
+def goal_term(reached: bool) -> float:
+    """1 when the UAV is within epsilon of the goal (the sparse goal reward)."""
+    return 1.0 if reached else 0.0
+
+
+def collision_term(collided: bool) -> float:
+    """1 on a collision with a static obstacle or a mover (the episode then ends)."""
+    return 1.0 if collided else 0.0
+
+
+def dist_term(previous_distance: float, distance: float) -> float:
+    """Reduction of the Euclidean goal distance in metres over the step (negative when moving away)."""
+    return previous_distance - distance
+
+
+def time_term() -> float:
+    """1 per step: the living penalty's unit."""
+    return 1.0
+
+
+def step_term(command: np.ndarray) -> float:
+    """Norm of the normalised velocity command (0 for hover): the movement cost's unit."""
+    return float(np.linalg.norm(command))
+
+
+def revisit_term(revisited: bool) -> float:
+    """1 when the step ends in a lattice voxel the UAV was in at the reset or after an earlier step
+    (staying in its voxel counts): the loop cost's unit (not in the paper)."""
+    return 1.0 if revisited else 0.0
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Scales of the Eq. 2 terms; the sign is in the scale (collision, time, step and revisit are penalties)."""
+
+    goal: float = 10.0
+    collision: float = -10.0
+    dist: float = 0.1
+    time: float = 0.0
+    step: float = -0.001
+    revisit: float = 0.0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if not isinstance(value, (int, float)) or not np.isfinite(value):
+                fail("RewardConfig", f.name, value, "must be a finite number")
+
+    @classmethod
+    def preset(cls, name: str) -> "RewardConfig":
+        check_choice("RewardConfig", "preset", name, REWARD_PRESETS)
+        return REWARD_PRESETS[name]
+
+    def combine(self, terms: dict[str, float]) -> tuple[float, dict[str, float]]:
+        """Scaled terms keyed ``reward_<term>`` and their sum."""
+        scaled = {f"reward_{name}": getattr(self, name) * terms[name] for name in TERMS}
+        return float(sum(scaled.values())), scaled
+
+
+# Table I of the paper.
+REWARD_PRESETS = {
+    "dqn": RewardConfig(goal=100.0, collision=-30.0, dist=4.0, time=-0.05, step=-0.001),
+    "ddpg": RewardConfig(goal=100.0, collision=-30.0, dist=4.0, time=0.0, step=-0.001),
+    "ppo": RewardConfig(goal=10.0, collision=-10.0, dist=0.1, time=0.0, step=-0.001),
+}

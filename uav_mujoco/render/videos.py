@@ -1,0 +1,167 @@
+"""Videos of episodes: smooth real-time frames from the physics states inside each step, captions with
+the outcome, mp4/gif files written atomically, contact sheets, and the trainer's short stage videos."""
+
+from __future__ import annotations
+
+import io
+import math
+from pathlib import Path
+from typing import Any, Callable, Iterable
+
+import imageio.v2 as imageio
+import numpy as np
+
+from uav_mujoco.atomic import atomic_path, write_bytes_atomic
+from uav_mujoco.env.policies import fly_episode, outcome
+from uav_mujoco.gl import RenderingUnavailable
+from uav_mujoco.render.recording import RolloutRenderer
+from uav_mujoco.render.video_layout import caption
+
+
+def frame_every(config, fps: float | None) -> int | None:
+    """Physics substeps between two frames for ``fps`` frames per simulated second (None: one frame per
+    env step)."""
+    if fps is None:
+        return None
+    if not fps > 0:
+        raise ValueError(f"fps={fps!r} is invalid: must be > 0 (or None for one frame per step)")
+    return max(1, int(round(1.0 / (fps * config.scene.timestep))))
+
+
+def video_fps(config, fps: float | None) -> float:
+    """Frames per second that make a video of ``play_episode(fps=fps)`` play in real time."""
+    every = frame_every(config, fps)
+    return 1.0 / config.period if every is None else 1.0 / (every * config.scene.timestep)
+
+
+def caption_text(label: str, env) -> str:
+    core = env.unwrapped
+    return f"{label} | step {core.steps_taken} | {core.distance_to_goal:.1f} m to goal"
+
+
+def play_episode(
+    env,
+    policy: Callable,
+    renderer: RolloutRenderer,
+    seed: int,
+    on_start: Callable[[], None] | None = None,
+    fps: float | None = None,
+    label: str | None = None,
+    hold: float = 0.0,
+) -> tuple[list[np.ndarray], dict]:
+    """Frames of one episode (the first after reset) and its final info.
+
+    ``fps`` None: one frame after the reset and after each step. Otherwise frames of the physics states
+    inside each step, every ``frame_every`` substeps, so that the video (written at ``video_fps``) plays
+    in real time; the overlays' voxel map changes once per step, as the agent's observation does.
+    ``label``: each frame gets a caption band (label, step, distance to goal), the last one the episode's
+    outcome, held for ``hold`` seconds."""
+    core = env.unwrapped
+    every = frame_every(core.config, fps)
+    frames: list[np.ndarray] = []
+    texts: list[str] = []
+    substeps = 0
+
+    def grab() -> None:
+        frames.append(renderer.frame())
+        if label is not None:
+            texts.append(caption_text(label, env))
+
+    def start() -> None:
+        if on_start is not None:
+            on_start()
+        renderer.reset_trail()
+
+    def after_step() -> None:
+        if every is None or not frames:  # every step, or the reset's frame in smooth mode
+            grab()
+
+    def on_substep() -> None:
+        nonlocal substeps
+        substeps += 1
+        if substeps % every_ == 0:
+            grab()
+
+    every_ = every or 1  # (on_substep runs in smooth mode only, where every is set)
+    core.on_substep = on_substep if every is not None else None
+    try:
+        info, _ = fly_episode(env, policy, seed, start, after_step)
+    finally:
+        core.on_substep = None
+    if every is not None and substeps % every:
+        grab()  # the final state (a collision ends a step early)
+    if label is not None:
+        texts[-1] = caption_text(label, env)  # the final state, after the step's count has moved on
+        end = outcome(info)
+        frames = [caption(f, t) for f, t in zip(frames[:-1], texts[:-1])] + [caption(frames[-1], texts[-1], end)]
+    frames += [frames[-1]] * int(round(hold * video_fps(core.config, fps)))
+    return frames, info
+
+
+GIF_COLOURS = 96
+"""Palette size of each gif frame (Pillow's median cut): a third of the bytes of a full palette on the example gifs."""
+
+
+def write_video(frames: Iterable[np.ndarray], path: str | Path, fps: float) -> Path:
+    """mp4 (libx264) or gif by the suffix of ``path``, written atomically. Gifs get an adaptive palette per
+    frame and Pillow's optimiser (repeated frames merge into one longer frame)."""
+    path = Path(path)
+    images: list[Any] = list(frames)
+    with atomic_path(path) as tmp:
+        if path.suffix == ".gif":
+            from PIL import Image
+
+            palette = [Image.fromarray(f).quantize(colors=GIF_COLOURS, method=Image.Quantize.MEDIANCUT) for f in images]
+            palette[0].save(
+                tmp, format="GIF", save_all=True, append_images=palette[1:], duration=1000 / fps, loop=0, optimize=True
+            )
+        else:
+            imageio.mimsave(
+                tmp,
+                images,
+                format="FFMPEG",
+                fps=fps,
+                codec="libx264",
+                quality=7,
+                macro_block_size=8,
+                ffmpeg_log_level="error",
+            )
+    return path
+
+
+def contact_sheet(frames: list[np.ndarray], path: str | Path, columns: int = 4, thumb_width: int = 320) -> Path:
+    """A grid of evenly spaced frames, downscaled, as a PNG."""
+    columns = max(1, min(columns, len(frames)))
+    picks = np.linspace(0, len(frames) - 1, num=min(len(frames), columns * 2)).round().astype(int)
+    step = max(1, frames[0].shape[1] // thumb_width)
+    thumbs = [frames[i][::step, ::step] for i in picks]
+    rows = math.ceil(len(thumbs) / columns)
+    h, w, _ = thumbs[0].shape
+    sheet = np.full((rows * h, columns * w, 3), 255, dtype=np.uint8)
+    for n, thumb in enumerate(thumbs):
+        r, c = divmod(n, columns)
+        sheet[r * h : (r + 1) * h, c * w : (c + 1) * w] = thumb
+    buf = io.BytesIO()
+    imageio.imwrite(buf, sheet, format="PNG")
+    write_bytes_atomic(path, buf.getvalue())
+    return Path(path)
+
+
+def record_policy_video(
+    policy: Callable, env, path: str | Path, seed: int, episodes: int = 1, camera: str = "chase"
+) -> Path | None:
+    """A short video of ``policy`` flying ``env`` (closed afterwards); returns None (with a warning) when
+    rendering is unavailable, so that training never fails because of it."""
+    import warnings
+
+    try:
+        with RolloutRenderer(env, 480, 360, camera) as renderer:
+            frames = []
+            for i in range(episodes):
+                frames += play_episode(env, policy, renderer, seed + i)[0]
+        return write_video(frames, path, fps=video_fps(env.unwrapped.config, None))
+    except RenderingUnavailable as error:
+        warnings.warn(f"no video recorded: {error}", RuntimeWarning, stacklevel=2)
+        return None
+    finally:
+        env.close()

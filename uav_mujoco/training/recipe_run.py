@@ -1,0 +1,145 @@
+"""Run a recipe (``recipe.py``) from scratch into one folder, resumably, and export its policy.
+
+Layout of a recipe run folder::
+
+    RUN/recipe.toml               the recipe's text as run (a resume refuses another one)
+    RUN/recipe.json               its name, path, hash and smoke-test cap
+    RUN/phase<k>_<name>/          each phase's curriculum run folder (``curriculum`` layout)
+    RUN/policy/                   the last phase's final model as a policy folder, with policy.json
+
+``policy.json`` is the run's record: the recipe (path and sha256), the git commit, the package versions,
+the seed, the torch threads, total env steps and wall time, per phase its stages, steps, wall time and
+closing evaluation, and the resolved preset of the last phase (what ``load_policy`` rebuilds the env
+from). It holds no machine path.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import subprocess
+from importlib import metadata
+from pathlib import Path
+
+from uav_mujoco.agents.loading import env_meta, export_policy
+from uav_mujoco.atomic import write_bytes_atomic
+from uav_mujoco.training.curriculum import run_curriculum
+from uav_mujoco.training.recipe import Recipe
+from uav_mujoco.training.run_state import RunFolderError, load_rows
+
+RECIPE_FILE = "recipe.toml"
+POLICY_FOLDER = "policy"
+PACKAGES = ("mujoco", "gymnasium", "stable-baselines3", "torch", "numpy")
+
+
+def phase_dir(run_dir: Path, recipe: Recipe, k: int) -> Path:
+    return run_dir / f"phase{k + 1}_{recipe.phases[k].name}"
+
+
+def final_model(run_dir: Path, recipe: Recipe, k: int) -> Path:
+    """The final model of phase ``k``'s last stage."""
+    stages = recipe.phases[k].stages
+    return phase_dir(run_dir, recipe, k) / recipe.algorithm / f"stage{len(stages)}_{stages[-1]}" / "final_model.zip"
+
+
+def is_recipe_run(run_dir: Path) -> bool:
+    return (Path(run_dir) / RECIPE_FILE).exists()
+
+
+def run_recipe(recipe: Recipe, text: str, run_dir: str | Path, source: str, progress_bar: bool = True) -> Path:
+    """Train every phase of ``recipe`` (whose file's text is ``text``, found at ``source``) in ``run_dir``,
+    continuing whatever the folder already holds; returns the exported policy folder."""
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    stored = run_dir / RECIPE_FILE
+    if stored.exists() and stored.read_text() != text:
+        raise RunFolderError(
+            f"{run_dir} was started from another recipe (its {RECIPE_FILE} differs from {source}): "
+            f"resume it with --resume {run_dir} alone, or start a new run folder"
+        )
+    if not stored.exists():
+        record = {"name": recipe.name, "path": source, "sha256": recipe.sha256, "cap_steps": recipe.cap_steps}
+        write_bytes_atomic(run_dir / "recipe.json", json.dumps(record, indent=2).encode())
+        write_bytes_atomic(stored, text.encode())
+    init_from: str | None = None
+    for k, phase in enumerate(recipe.phases):
+        config = recipe.run_config(k, init_from)
+        folder = phase_dir(run_dir, recipe, k)
+        written = folder / "config.json"
+        if written.exists() and written.read_text() != config.to_json():
+            raise RunFolderError(f"{written} is not phase {phase.name!r} of this recipe: start a new run folder")
+        command = f"python training/run_curriculum.py --recipe {source}  # phase {k + 1}/{len(recipe.phases)}"
+        run_curriculum(config, folder, command=command, progress_bar=progress_bar)
+        init_from = str(final_model(run_dir, recipe, k))
+    last = len(recipe.phases) - 1
+    return export_policy(
+        final_model(run_dir, recipe, last), run_dir / POLICY_FOLDER, policy_record(recipe, run_dir, source)
+    )
+
+
+def policy_record(recipe: Recipe, run_dir: Path, source: str) -> dict:
+    """policy.json of a finished recipe run (module doc)."""
+    phases, steps, wall = [], 0, 0.0
+    for k, phase in enumerate(recipe.phases):
+        folder = phase_dir(run_dir, recipe, k) / recipe.algorithm
+        rows = load_rows(folder / "eval.csv")
+        state = json.loads((folder / "state.json").read_text())
+        final = rows[-1]
+        steps = int(final["timesteps"])
+        wall += float(state["wall_time"])
+        phases.append(
+            {
+                "name": phase.name,
+                "stages": list(phase.stages),
+                "timesteps": steps,
+                "wall_time_s": round(float(state["wall_time"]), 1),
+                "final_evaluation": {
+                    key: float(final[key]) for key in ("episodes", "success_rate", "collision_rate", "spl")
+                },
+            }
+        )
+    preset = recipe.preset(len(recipe.phases) - 1)
+    return {
+        "name": recipe.name,
+        "algorithm": recipe.algorithm,
+        "variant": recipe.variant,
+        "recipe": source,
+        "recipe_sha256": recipe.sha256,
+        "cap_steps": recipe.cap_steps,
+        "trained_by": f"python training/run_curriculum.py --recipe {source}",
+        **git_state(),
+        "packages": package_versions(),
+        "seed": recipe.seed,
+        "torch_threads": recipe.torch_threads,
+        "timesteps": steps,
+        "wall_time_s": round(wall, 1),
+        "phases": phases,
+        "preset": preset,
+        **env_meta(preset),
+    }
+
+
+def package_versions() -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for name in PACKAGES:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "absent"
+    return out
+
+
+def git_state() -> dict:
+    """The commit of the checkout the package runs from, and whether tracked files differ from it."""
+    root = Path(__file__).resolve().parents[2]
+
+    def git(*args: str) -> str | None:
+        try:
+            done = subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True, timeout=10)
+        except (OSError, subprocess.TimeoutExpired):
+            return None
+        return done.stdout.strip() if done.returncode == 0 else None
+
+    commit = git("rev-parse", "HEAD")
+    dirty = git("status", "--porcelain", "--untracked-files=no")
+    return {"git_commit": commit, "git_dirty": bool(dirty) if commit else None}
