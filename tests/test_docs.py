@@ -42,6 +42,8 @@ def shell_commands(text: str) -> list[str]:
 def script_of(tokens: list[str]) -> str | None:
     """The repository script a ``python …`` command runs, or None for another tool (pytest, pip, …)."""
     if tokens[1] == "-m":
+        if len(tokens) < 3:
+            return None  # prose such as "run with `python -m`"
         module = tokens[2]
         if module.split(".")[0] != "uav_mujoco":
             assert module in EXTERNAL_MODULES, f"unknown module in a docs command: {module}"

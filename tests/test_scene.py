@@ -103,8 +103,8 @@ def test_export_round_trip(tmp_path, kind, movers):
 def test_committed_assets_match_the_generator(tmp_path):
     export_assets(tmp_path)
     fresh = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*") if p.is_file())
-    committed = sorted(p.relative_to(ASSETS) for p in ASSETS.rglob("*") if p.is_file())
-    assert fresh == committed
+    committed = sorted(p.relative_to(ASSETS) for p in ASSETS.rglob("*") if p.is_file() and p.name != "README.md")
+    assert fresh == committed  # every committed model file is the generator's (assets/README.md documents them)
     for rel in fresh:
         assert filecmp.cmp(tmp_path / rel, ASSETS / rel, shallow=False), (
             f"assets/{rel} is stale: run python -m uav_mujoco.export --assets"
