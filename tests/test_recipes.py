@@ -233,12 +233,7 @@ def test_the_main_job_is_argparses_defaults_and_a_seed_changes_only_the_seed():
     assert main.advance_threshold == 0.9 and main.torch_threads == 1
     for algorithm in main.algorithms:
         preset = main.preset(algorithm)
-        assert preset["variant"] == "tuned" and preset["map_channels"][:2] == ["occupancy", "visited"]
-    ddpg = main.preset("ddpg")  # training/main_job.toml: DDPG as its recipe flies
-    assert ddpg["map_channels"] == ["occupancy", "visited", "revisited"] and ddpg["action_mode"] == "waypoint"
-    assert ddpg["env"]["waypoint_snap"] is True and ddpg["reward_scales"] == {"time": -0.5, "revisit": -1}
-    bare = script.build_config(p.parse_args(["--config", "none"]), p).preset("ddpg")
-    assert bare["map_channels"] == ["occupancy", "visited"] and bare.get("action_mode") != "waypoint"
+        assert preset["variant"] == "tuned" and preset["map_channels"] == ["occupancy", "visited"]
     seeded = script.build_config(p.parse_args(["--seed", "1"]), p)
     differ = {k for k, v in asdict(main).items() if asdict(seeded)[k] != v}
     assert differ == {"seed"}

@@ -32,8 +32,6 @@ from uav_mujoco.training.allocator import tune_malloc
 from uav_mujoco.training.threads import parse_threads
 
 MAIN_JOB_STEPS = "ppo=60000,dqn=12000,ddpg=12000"
-MAIN_JOB_CONFIG = Path(__file__).resolve().with_name("main_job.toml")
-"""The main job's per-algorithm overrides (the default --config): DDPG as its recipe flies."""
 """The main job's stage budgets: PPO needs about 55k permutation-1 steps to reach 0.9 success, DQN and DDPG
 reach their levels in 12k."""
 
@@ -128,13 +126,7 @@ def parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="override a preset value, e.g. hyperparameters.gamma=0.99 or dqn.n_envs=2 (repeatable)",
     )
-    p.add_argument(
-        "--config",
-        type=lambda text: None if text == "none" else Path(text),
-        default=MAIN_JOB_CONFIG,
-        help="TOML file of overrides ([ppo], [dqn], [ddpg] or top level), applied before --set; 'none': no file "
-        "(default: training/main_job.toml, DDPG's action mode, channels and costs from its recipe)",
-    )
+    p.add_argument("--config", type=Path, help="TOML file of overrides ([ppo], [dqn], [ddpg] or top level)")
     p.add_argument(
         "--recipe",
         type=Path,
