@@ -3,7 +3,8 @@
     python tests/help_probe.py training/evaluate.py
 
 ``ArgumentParser.parse_known_args`` is replaced before the script runs: the first parser that parses
-prints each action (flags, help as ``--help`` shows it, whether it takes a value) and the process exits 0.
+prints each action (its flags, its help as ``--help`` shows it, whether it is suppressed) and the process
+exits 0.
 """
 
 from __future__ import annotations
