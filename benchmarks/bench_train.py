@@ -36,6 +36,7 @@ import os
 import subprocess
 import sys
 import time
+from typing import Any
 
 from uav_mujoco.cli_help import HelpFormatter
 
@@ -50,21 +51,21 @@ def measure(algorithm: str, variant: str, permutation: str, steps: int, changes:
     from common import continued_stage
 
     from uav_mujoco.agents.factory import build_model, make_vec_env, set_stage_schedule
-    from uav_mujoco.agents.presets import load_preset, merge
+    from uav_mujoco.agents.preset import AgentPreset
     from uav_mujoco.training.allocator import tune_malloc
 
     tune_malloc()
     torch.set_num_threads(int(os.environ.get("BENCH_TORCH_THREADS", "2")))
-    preset = merge(load_preset(algorithm, variant), changes) if changes else load_preset(algorithm, variant)
+    preset = AgentPreset.load(algorithm, variant).with_changes(changes)
     venv = make_vec_env(permutation, preset, seed=0)
     model = build_model(preset, venv, seed=0)
     set_stage_schedule(model, preset, continued=continued_stage(permutation))
-    hyper = preset["hyperparameters"]
+    hyper: Any = preset.hyperparameters
     if algorithm == "ppo":  # whole rollouts, so that the timed part holds its updates
-        warmup = hyper["n_steps"] * preset["n_envs"]
+        warmup = hyper.n_steps * preset.n_envs
         steps = warmup * max(2, round(steps / warmup))
     else:
-        warmup = hyper.get("learning_starts", 1000) + 200
+        warmup = hyper.learning_starts + 200
     model.learn(total_timesteps=warmup)
     spent = {"update": 0.0, "env": 0.0}
     timed(model, "train", spent, "update")
@@ -200,18 +201,18 @@ def main() -> None:
 
 def refused(algorithm: str, variant: str, changes: dict) -> str:
     """Why the preset with ``changes`` is invalid ('' when it is valid)."""
-    from uav_mujoco.agents.presets import load_preset, merge
+    from uav_mujoco.agents.preset import AgentPreset
     from uav_mujoco.errors import ConfigError
 
     try:
-        merge(load_preset(algorithm, variant), changes)
+        AgentPreset.load(algorithm, variant).with_changes(changes)
     except ConfigError as error:
         return str(error)
     return ""
 
 
 def combined(*changes: dict) -> dict:
-    from uav_mujoco.agents.presets import deep_update
+    from uav_mujoco.agents.overrides import deep_update
 
     out: dict = {}
     for change in changes:
@@ -221,7 +222,8 @@ def combined(*changes: dict) -> dict:
 
 def preset_changes(p: argparse.ArgumentParser, args: argparse.Namespace) -> dict[str, dict]:
     """Each algorithm's ``--set`` changes, checked against every measured preset before anything runs."""
-    from uav_mujoco.agents.presets import ALGORITHMS, split_assignments
+    from uav_mujoco.agents.overrides import split_assignments
+    from uav_mujoco.agents.preset import ALGORITHMS
     from uav_mujoco.errors import ConfigError
 
     try:

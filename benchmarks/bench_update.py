@@ -59,8 +59,8 @@ def main() -> None:
         venv = make_vec_env(args.permutation, preset, seed=0)
         model = build_model(preset, venv, seed=0)
         set_stage_schedule(model, preset, continued=continued_stage(args.permutation))
-        model.learn(total_timesteps=int(preset["hyperparameters"].get("learning_starts", 1000)) + 100)
-        models[name] = (model, int(preset["hyperparameters"]["batch_size"]))
+        model.learn(total_timesteps=preset.hyperparameters.learning_starts + 100)
+        models[name] = (model, preset.hyperparameters.batch_size)
     samples: dict[str, list[float]] = {name: [] for name in models}
     for _ in range(args.rounds):
         for name, (model, batch) in models.items():
@@ -92,11 +92,11 @@ def main() -> None:
     report(f"{what}, {args.algorithm} {args.variant} {args.permutation}, torch threads {args.threads}", rows, "")
 
 
-def checked_presets(p: argparse.ArgumentParser, args: argparse.Namespace) -> dict[str, dict]:
+def checked_presets(p: argparse.ArgumentParser, args: argparse.Namespace) -> dict:
     """A's and B's presets; a bad algorithm, key or value stops here, before any model is built. Keys
     read as ``run_curriculum.py --set`` reads them (``dqn.hyperparameters.batch_size=128`` or without the
     prefix); a key for another algorithm than the measured one is refused."""
-    from uav_mujoco.agents.presets import load_preset, merge
+    from uav_mujoco.agents.preset import AgentPreset
     from uav_mujoco.errors import ConfigError
 
     if args.algorithm not in ("dqn", "ddpg"):
@@ -107,12 +107,12 @@ def checked_presets(p: argparse.ArgumentParser, args: argparse.Namespace) -> dic
     if args.learn < 0:
         p.error(f"--learn={args.learn} is invalid: must be >= 1 (env steps a round), or 0 (gradient steps)")
     try:
-        a = load_preset(args.algorithm, args.variant)
+        a = AgentPreset.load(args.algorithm, args.variant)
         for change in own_changes(args.set, args.algorithm, "set"):
-            a = merge(a, change)
+            a = a.with_changes(change)
         b = a
         for change in own_changes(args.change, args.algorithm, "change"):
-            b = merge(b, change)
+            b = b.with_changes(change)
     except ConfigError as error:
         p.error(str(error))
     return {"A": a, "B": b}
@@ -120,7 +120,7 @@ def checked_presets(p: argparse.ArgumentParser, args: argparse.Namespace) -> dic
 
 def own_changes(texts: list[str], algorithm: str, flag: str) -> list[dict]:
     """The assignments as (shared changes, the measured algorithm's changes)."""
-    from uav_mujoco.agents.presets import split_assignments
+    from uav_mujoco.agents.overrides import split_assignments
     from uav_mujoco.errors import ConfigError
 
     shared, by_algorithm = split_assignments(texts)

@@ -4,6 +4,7 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +16,8 @@ pytest.importorskip("stable_baselines3")
 from uav_mujoco import UavNavEnv  # noqa: E402
 from uav_mujoco.agents.extractor import VoxelExtractor  # noqa: E402
 from uav_mujoco.agents.factory import ALGORITHM_CLASSES, extractors  # noqa: E402
-from uav_mujoco.agents.presets import VARIANTS, load_preset, merge, parse_assignment, validate  # noqa: E402
+from uav_mujoco.agents.overrides import parse_assignment  # noqa: E402
+from uav_mujoco.agents.preset import PRESET_FILES, AgentPreset  # noqa: E402
 from uav_mujoco.env.sensor import MapConfig  # noqa: E402
 from uav_mujoco.errors import ConfigError  # noqa: E402
 
@@ -71,7 +73,7 @@ def test_extractor_shape_and_gradients_reach_every_layer(channels):
 
 
 def test_extractor_takes_velocity_and_offset_when_observed():
-    env = UavNavEnv(permutation="perm2", preset="ddpg", observe_velocity=True, observe_offset=True)
+    env = UavNavEnv(permutation="perm2", algorithm="ddpg", observe_velocity=True, observe_offset=True)
     space = env.observation_space
     extractor = VoxelExtractor(space)
     assert extractor.with_velocity and extractor.with_offset
@@ -98,17 +100,17 @@ def test_unpadded_second_layer_is_cheaper_and_still_sees_every_corner_of_the_map
         marked["map"][0, 0][corner] = 1
         assert not torch.equal(unpadded(marked), base), corner  # seen through a 5 -> 2 window
 
-    preset = merge(load_preset("dqn", "tuned"), {"policy": {"conv2_padding": 0}})
+    preset = AgentPreset.load("dqn", "tuned").with_changes({"policy": {"conv2_padding": 0}})
     venv = make_vec_env("perm1", preset, seed=0)
     model = build_model(preset, venv, 0)
     assert model.q_net.features_extractor.map_net[2].padding == (0, 0, 0)
     model.save(tmp_path / "unpadded")
     loaded = ALGORITHM_CLASSES["dqn"].load(tmp_path / "unpadded", device="cpu")
     assert loaded.q_net_target.features_extractor.map_net[5].in_features == 32 * 8
-    default = build_model(load_preset("dqn", "tuned"), venv, 0)
+    default = build_model(AgentPreset.load("dqn", "tuned"), venv, 0)
     assert "features_extractor_kwargs" not in default.policy_kwargs  # the committed policies' settings
     with pytest.raises(ConfigError, match="policy.conv2_padding=2 is invalid: must be 0 or 1"):
-        merge(load_preset("dqn"), {"policy": {"conv2_padding": 2}})
+        AgentPreset.load("dqn").with_changes({"policy": {"conv2_padding": 2}})
     venv.close()
 
 
@@ -286,57 +288,57 @@ def test_cli_errors_name_the_valid_values(argv, message, capsys):
 
 
 def test_presets_hold_table_two():
-    ppo, dqn, ddpg = (load_preset(a) for a in ("ppo", "dqn", "ddpg"))
+    ppo, dqn, ddpg = (AgentPreset.load(a) for a in ("ppo", "dqn", "ddpg"))
     assert {
-        k: ppo["hyperparameters"][k]
+        k: getattr(ppo.hyperparameters, k)
         for k in ("learning_rate", "batch_size", "n_steps", "gamma", "ent_coef", "n_epochs")
     } == dict(learning_rate=3e-5, batch_size=1024, n_steps=2048, gamma=0.995, ent_coef=0.01, n_epochs=10)
-    assert ppo["n_envs"] * ppo["hyperparameters"]["n_steps"] == 8192 and ppo["vec_normalize"]
-    h = dqn["hyperparameters"]
+    assert ppo.n_envs * ppo.hyperparameters.n_steps == 8192 and ppo.vec_normalize
+    h = dqn.hyperparameters
     assert (
-        h["learning_rate"],
-        h["batch_size"],
-        h["buffer_size"],
-        h["gamma"],
-        h["target_update_interval"],
-        h["train_freq"],
-        h["gradient_steps"],
-        h["exploration_initial_eps"],
-        h["exploration_final_eps"],
-        h["tau"],
+        h.learning_rate,
+        h.batch_size,
+        h.buffer_size,
+        h.gamma,
+        h.target_update_interval,
+        h.train_freq,
+        h.gradient_steps,
+        h.exploration_initial_eps,
+        h.exploration_final_eps,
+        h.tau,
     ) == (1e-4, 256, 100_000, 0.995, 250, 4, 1, 1.0, 0.15, 0.005)
-    h = ddpg["hyperparameters"]
+    h = ddpg.hyperparameters
     assert (
-        h["learning_rate"],
-        h["critic_learning_rate"],
-        h["batch_size"],
-        h["buffer_size"],
-        h["tau"],
-        h["train_freq"],
-        h["gradient_steps"],
-        h["weight_decay"],
+        h.learning_rate,
+        h.critic_learning_rate,
+        h.batch_size,
+        h.buffer_size,
+        h.tau,
+        h.train_freq,
+        h.gradient_steps,
+        h.weight_decay,
     ) == (1e-4, 2e-5, 256, 25_000, 0.001, 200, 3, 1e-4)
-    assert ddpg["ou_sigma"] == 0.2 and ddpg["action_mode"] == "continuous" and dqn["action_mode"] == "discrete"
-    assert (ppo["reward"], dqn["reward"], ddpg["reward"]) == ("ppo", "dqn", "ddpg")
+    assert ddpg.ou_sigma == 0.2 and ddpg.action_mode == "continuous" and dqn.action_mode == "discrete"
+    assert (ppo.reward, dqn.reward, ddpg.reward) == ("ppo", "dqn", "ddpg")
 
 
 def test_preset_overrides():
-    changed = merge(load_preset("ppo"), parse_assignment("hyperparameters.gamma=0.9"))
-    assert changed["hyperparameters"]["gamma"] == 0.9
-    with pytest.raises(ConfigError, match="hyperparameters.gamma='x' is invalid: must be a number"):
-        merge(load_preset("ppo"), {"hyperparameters": {"gamma": "x"}})
+    changed = AgentPreset.load("ppo").with_changes(parse_assignment("hyperparameters.gamma=0.9"))
+    assert changed.hyperparameters.gamma == 0.9
+    with pytest.raises(ConfigError, match="hyperparameters.gamma=.x. is invalid: must be a finite number"):
+        AgentPreset.load("ppo").with_changes({"hyperparameters": {"gamma": "x"}})
 
 
 @pytest.mark.parametrize("value", [-1, 1.5])
 def test_a_bad_continued_schedule_is_refused_naming_the_field(value):
     with pytest.raises(ConfigError, match=rf"hyperparameters.gradient_steps_continued={value} is invalid: must be an"):
-        merge(load_preset("ddpg", "tuned"), {"hyperparameters": {"gradient_steps_continued": value}})
+        AgentPreset.load("ddpg", "tuned").with_changes({"hyperparameters": {"gradient_steps_continued": value}})
     with pytest.raises(ConfigError, match="key 'gradient_steps_continued' is invalid"):
-        merge(load_preset("ppo"), {"hyperparameters": {"gradient_steps_continued": 2}})
+        AgentPreset.load("ppo").with_changes({"hyperparameters": {"gradient_steps_continued": 2}})
 
 
 def test_set_assignments_split_into_shared_and_per_algorithm_changes():
-    from uav_mujoco.agents.presets import split_assignments
+    from uav_mujoco.agents.overrides import split_assignments
 
     shared, by_algorithm = split_assignments(
         ["map_channels=['occupancy','visited']", "ddpg.env.waypoint_snap=true", "ddpg.env.waypoint_origin='voxel'"]
@@ -377,48 +379,46 @@ def test_update_benchmark_refuses_bad_input_before_building_models(argv, message
 
 
 def test_reward_scales_replace_table_one_scales_in_the_env_and_the_saved_settings():
-    from uav_mujoco.agents.factory import preset_env
-    from uav_mujoco.agents.loading import _model_env, env_meta
-    from uav_mujoco.env.rewards import REWARD_PRESETS
+    from uav_mujoco.agents.loading import saved_preset
+    from uav_mujoco.env.rewards import TABLE_I_REWARDS
 
-    preset = merge(load_preset("ddpg", "tuned"), parse_assignment("reward_scales.step=-0.5"))
-    reward = preset_env("perm2", preset).unwrapped.config.reward
-    assert reward.step == -0.5 and reward.dist == REWARD_PRESETS["ddpg"].dist == 4.0
-    assert preset_env("perm2", load_preset("ddpg")).unwrapped.config.reward == REWARD_PRESETS["ddpg"]
+    preset = AgentPreset.load("ddpg", "tuned").with_changes(parse_assignment("reward_scales.step=-0.5"))
+    reward = preset.make_env("perm2").unwrapped.config.reward
+    assert reward.step == -0.5 and reward.dist == TABLE_I_REWARDS["ddpg"].dist == 4.0
+    assert AgentPreset.load("ddpg").env_config("perm2").reward == TABLE_I_REWARDS["ddpg"]
     # a saved model flies the reward it trained with
-    assert _model_env("perm2", "ddpg", env_meta(preset)).unwrapped.config.reward == reward
+    assert saved_preset("ddpg", {"preset": preset.to_dict()}, "x").env_config("perm2").reward == reward
     with pytest.raises(ConfigError, match="reward_scales.stpe is invalid: valid reward scales are goal, collision"):
-        merge(load_preset("ddpg"), {"reward_scales": {"stpe": -0.5}})
+        AgentPreset.load("ddpg").with_changes({"reward_scales": {"stpe": -0.5}})
     with pytest.raises(ConfigError, match="RewardConfig.step=nan is invalid: must be a finite number"):
-        merge(load_preset("ddpg"), {"reward_scales": {"step": float("nan")}})
+        AgentPreset.load("ddpg").with_changes({"reward_scales": {"step": float("nan")}})
     with pytest.raises(ConfigError, match="key 'reward_scales' must be a table of RewardConfig fields"):
-        merge(load_preset("ddpg"), {"reward_scales": 3})
+        AgentPreset.load("ddpg").with_changes({"reward_scales": 3})
 
 
 def test_tuned_presets_change_only_what_they_list():
-    paper, tuned = load_preset("dqn", "paper"), load_preset("dqn", "tuned")
-    assert paper["hyperparameters"]["tau"] == 0.005 and tuned["hyperparameters"]["tau"] == 1.0
-    assert {k: v for k, v in tuned["hyperparameters"].items() if k != "tau"} == {
-        k: v for k, v in paper["hyperparameters"].items() if k != "tau"
-    }
-    assert (paper["variant"], tuned["variant"]) == ("paper", "tuned")
-    assert load_preset("ddpg", "tuned")["hyperparameters"]["train_freq"] == 20
+    paper, tuned = AgentPreset.load("dqn", "paper"), AgentPreset.load("dqn", "tuned")
+    assert paper.hyperparameters.tau == 0.005 and tuned.hyperparameters.tau == 1.0
+    assert replace(tuned.hyperparameters, tau=paper.hyperparameters.tau) == paper.hyperparameters
+    assert (paper.preset_file, tuned.preset_file) == ("paper", "tuned")
+    assert AgentPreset.load("ddpg", "tuned").hyperparameters.train_freq == 20
     from uav_mujoco.agents.factory import stage_gradient_steps
 
     # DDPG tuned: six updates per 20 env steps from new weights, two from trained ones; paper: 3 always
-    schedules = {v: [stage_gradient_steps(load_preset("ddpg", v), c) for c in (False, True)] for v in VARIANTS}
+    schedules = {v: [stage_gradient_steps(AgentPreset.load("ddpg", v), c) for c in (False, True)] for v in PRESET_FILES}
     assert schedules == {"paper": [3, 3], "tuned": [6, 2]}
-    assert stage_gradient_steps(load_preset("dqn", "tuned"), True) == 1
-    assert stage_gradient_steps(load_preset("ppo", "tuned"), True) is None
+    assert stage_gradient_steps(AgentPreset.load("dqn", "tuned"), True) == 1
+    assert stage_gradient_steps(AgentPreset.load("ppo", "tuned"), True) is None
     with pytest.raises(ConfigError, match="preset='fast' is invalid: must be one of paper, tuned"):
-        load_preset("ppo", "fast")
+        AgentPreset.load("ppo", "fast")
 
 
 def test_ddpg_shared_extractor_is_trained_by_the_critic_alone(tmp_path):
     from uav_mujoco.agents.factory import DDPGTwoRates, build_model, make_vec_env
 
     tiny = {"learning_starts": 50, "batch_size": 32, "buffer_size": 2000, "train_freq": 25, "gradient_steps": 2}
-    preset = merge(load_preset("ddpg", "tuned"), {"policy": {"share_extractor": True}, "hyperparameters": tiny})
+    changes = {"policy": {"share_extractor": True}, "hyperparameters": tiny}
+    preset = AgentPreset.load("ddpg", "tuned").with_changes(changes)
     venv = make_vec_env("perm1", preset, 0)
     model = build_model(preset, venv, 0)
     policy = model.policy
@@ -485,7 +485,7 @@ def test_ddpg_td3_options_delay_the_actor_and_are_checked():
 
     tiny = {"learning_starts": 500, "batch_size": 16, "buffer_size": 500}
     td3 = {"policy_delay": 2, "target_policy_noise": 0.2, "target_noise_clip": 0.5}
-    preset = merge(load_preset("ddpg", "tuned"), {"hyperparameters": {**tiny, **td3}})
+    preset = AgentPreset.load("ddpg", "tuned").with_changes({"hyperparameters": {**tiny, **td3}})
     venv = make_vec_env("perm1", preset, 0)
     model = build_model(preset, venv, 0)
     assert (model.policy_delay, model.target_policy_noise, model.target_noise_clip) == (2, 0.2, 0.5)
@@ -498,7 +498,7 @@ def test_ddpg_td3_options_delay_the_actor_and_are_checked():
     model.train(gradient_steps=1, batch_size=16)
     assert changed(model.actor, actor)
     venv.close()
-    paper = load_preset("ddpg", "paper")
+    paper = AgentPreset.load("ddpg", "paper")
     venv = make_vec_env("perm1", paper, 0)
     plain = build_model(paper, venv, 0)
     assert (plain.policy_delay, plain.target_noise_clip) == (1, 0.0)  # DDPG itself
@@ -508,14 +508,14 @@ def test_ddpg_td3_options_delay_the_actor_and_are_checked():
         ({"target_policy_noise": -0.1}, "target_policy_noise=-0.1 is invalid"),
     ):
         with pytest.raises(ConfigError, match=message):
-            validate(merge(load_preset("ddpg", "tuned"), {"hyperparameters": bad}))
+            AgentPreset.load("ddpg", "tuned").with_changes({"hyperparameters": bad})
 
 
 @pytest.mark.parametrize("algorithm", ["ppo", "dqn", "ddpg"])
 def test_every_optimizer_is_fused_adam_with_the_presets_own_settings(algorithm):
     from uav_mujoco.agents.factory import build_model, make_vec_env
 
-    preset = load_preset(algorithm, "tuned")
+    preset = AgentPreset.load(algorithm, "tuned")
     venv = make_vec_env("perm1", preset, 0)
     model = build_model(preset, venv, 0)
     policy = model.policy

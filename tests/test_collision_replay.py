@@ -12,7 +12,7 @@ from stable_baselines3.common.buffers import DictReplayBuffer  # noqa: E402
 
 from uav_mujoco import UavNavEnv  # noqa: E402
 from uav_mujoco.agents.collision_replay import CollisionReplayBuffer, occupied_neighbours, waypoint_into  # noqa: E402
-from uav_mujoco.agents.presets import load_preset, merge, preset_reward, validate  # noqa: E402
+from uav_mujoco.agents.preset import AgentPreset  # noqa: E402
 from uav_mujoco.env.actions import DIRECTIONS, HOVER, direction_index  # noqa: E402
 from uav_mujoco.errors import ConfigError  # noqa: E402
 
@@ -79,7 +79,7 @@ def test_batches_hold_the_share_of_collisions_with_the_preset_reward(algorithm):
     changes = {"collision_replay": 0.5, "hyperparameters": tiny, "reward_scales": {"time": -0.5}}
     if algorithm == "ddpg":
         changes.update(WAYPOINT)
-    preset = merge(load_preset(algorithm, "tuned"), changes)
+    preset = AgentPreset.load(algorithm, "tuned").with_changes(changes)
     model, venv = _model(preset)
     buffer = model.replay_buffer
     assert isinstance(buffer, CollisionReplayBuffer)
@@ -100,7 +100,7 @@ def test_batches_hold_the_share_of_collisions_with_the_preset_reward(algorithm):
         moves = torch.tensor([direction_index(torch.round(a).tolist()) for a in actions])
         step = actions.norm(dim=1)
     assert neighbours[synthetic].gather(1, moves[:, None]).all()  # each move enters an occupied voxel
-    reward = preset_reward(preset)
+    reward = preset.reward_config()
     expected = reward.collision + reward.time + reward.step * step
     assert reward.time == -0.5
     assert torch.allclose(batch.rewards[synthetic].flatten(), expected, atol=1e-5)
@@ -111,8 +111,8 @@ def test_off_by_default_and_refused_where_the_rule_does_not_apply():
     from uav_mujoco.agents.factory import replay_settings
 
     for algorithm in ("dqn", "ddpg"):
-        preset = load_preset(algorithm, "tuned")
-        assert preset["collision_replay"] == 0.0 and "replay_buffer_class" not in replay_settings(preset)
+        preset = AgentPreset.load(algorithm, "tuned")
+        assert preset.collision_replay == 0.0 and "replay_buffer_class" not in replay_settings(preset)
     for algorithm, changes, message in (
         ("ddpg", {"collision_replay": 0.3}, "needs moves to known voxels: action_mode 'discrete', or 'waypoint'"),
         ("ddpg", {"collision_replay": 0.3, "action_mode": "waypoint"}, "waypoint_origin='position'"),
@@ -121,6 +121,6 @@ def test_off_by_default_and_refused_where_the_rule_does_not_apply():
         ("dqn", {"collision_replay": 0.2, "map_channels": ["visited"]}, "needs the 'occupancy' map channel"),
     ):
         with pytest.raises(ConfigError, match=message):
-            validate(merge(load_preset(algorithm, "tuned"), changes))
+            AgentPreset.load(algorithm, "tuned").with_changes(changes)
     with pytest.raises(ConfigError, match="valid keys are"):  # PPO has no such key
-        merge(load_preset("ppo", "tuned"), {"collision_replay": 0.2})
+        AgentPreset.load("ppo", "tuned").with_changes({"collision_replay": 0.2})

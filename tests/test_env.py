@@ -9,7 +9,7 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 from uav_mujoco import ENV_IDS, PERMUTATIONS, UavNavEnv
 from uav_mujoco.env.actions import DIRECTIONS, HOVER, direction_index
 from uav_mujoco.env.policies import AStarFollower, fly_episode
-from uav_mujoco.env.rewards import REWARD_PRESETS, TERMS, RewardConfig
+from uav_mujoco.env.rewards import TABLE_I_REWARDS, TERMS, RewardConfig
 from uav_mujoco.env.sensor import MapConfig
 from uav_mujoco.errors import ConfigError
 from uav_mujoco.scene.config import SceneConfig
@@ -89,7 +89,7 @@ def test_observations_are_fresh_arrays_and_not_constant():
     assert any(m.any() for m in seen_maps) and not all(m.all() for m in seen_maps)
 
 
-@pytest.mark.parametrize("preset", sorted(REWARD_PRESETS))
+@pytest.mark.parametrize("preset", sorted(TABLE_I_REWARDS))
 def test_reward_is_the_sum_of_the_info_terms(preset):
     env = gym.make(ENV_IDS["perm3"], reward=preset)
     env.reset(seed=1)
@@ -103,9 +103,9 @@ def test_reward_is_the_sum_of_the_info_terms(preset):
 
 def test_reward_presets_hold_table_one():
     table = dict(revisit=0.0)  # the one term not in the paper is off in every preset
-    assert vars(REWARD_PRESETS["dqn"]) == dict(goal=100.0, collision=-30.0, dist=4.0, time=-0.05, step=-0.001, **table)
-    assert vars(REWARD_PRESETS["ddpg"]) == dict(goal=100.0, collision=-30.0, dist=4.0, time=0.0, step=-0.001, **table)
-    assert vars(REWARD_PRESETS["ppo"]) == dict(goal=10.0, collision=-10.0, dist=0.1, time=0.0, step=-0.001, **table)
+    assert vars(TABLE_I_REWARDS["dqn"]) == dict(goal=100.0, collision=-30.0, dist=4.0, time=-0.05, step=-0.001, **table)
+    assert vars(TABLE_I_REWARDS["ddpg"]) == dict(goal=100.0, collision=-30.0, dist=4.0, time=0.0, step=-0.001, **table)
+    assert vars(TABLE_I_REWARDS["ppo"]) == dict(goal=10.0, collision=-10.0, dist=0.1, time=0.0, step=-0.001, **table)
 
 
 def test_revisit_cost_falls_on_steps_that_end_in_an_earlier_voxel():

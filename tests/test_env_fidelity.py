@@ -15,7 +15,7 @@ import pytest
 from uav_mujoco import ENV_IDS, ConfigError, EnvConfig, SceneConfig, UavNavEnv, permutation_config
 from uav_mujoco.env.actions import DIRECTIONS, HOVER
 from uav_mujoco.env.moves import MoveTrajectory
-from uav_mujoco.env.rewards import REWARD_PRESETS
+from uav_mujoco.env.rewards import TABLE_I_REWARDS
 
 ASSETS = Path(__file__).resolve().parent.parent / "assets"
 
@@ -73,7 +73,7 @@ def test_the_move_stays_within_the_force_limit_from_rest():
 
 
 def test_continuous_mode_keeps_its_period_and_the_velocity_command():
-    env = UavNavEnv(permutation="perm1", preset="ddpg")
+    env = UavNavEnv(permutation="perm1", algorithm="ddpg")
     assert env.config.period == pytest.approx(0.2) and UavNavEnv(permutation="perm1").config.period == 0.4
     env.reset(seed=0)
     env.step(np.array([0.5, 0.0, 0.0]))
@@ -81,15 +81,15 @@ def test_continuous_mode_keeps_its_period_and_the_velocity_command():
 
 
 def test_command_speed_scales_the_continuous_action_and_is_checked():
-    env = UavNavEnv(permutation="perm1", preset="ddpg", command_speed=2.5)
+    env = UavNavEnv(permutation="perm1", algorithm="ddpg", command_speed=2.5)
     env.reset(seed=0)
     env.step(np.array([1.0, -0.5, 0.0]))
     assert env.data.ctrl[:2] == pytest.approx([2.5, -1.25])
     assert abs(env.velocity[0] - 2.5) < 0.05  # tracked within the 0.2 s step
     with pytest.raises(ConfigError, match=r"command_speed=5 is invalid: must be <= the UAV's max_speed=4"):
-        UavNavEnv(permutation="perm1", preset="ddpg", command_speed=5)
+        UavNavEnv(permutation="perm1", algorithm="ddpg", command_speed=5)
     with pytest.raises(ConfigError, match="command_speed=0 is invalid"):
-        UavNavEnv(permutation="perm1", preset="ddpg", command_speed=0)
+        UavNavEnv(permutation="perm1", algorithm="ddpg", command_speed=0)
 
 
 def test_waypoint_moves_land_at_rest_on_p_plus_u_voxels():
@@ -168,7 +168,7 @@ def test_the_astar_follower_flies_every_box_mode(mode, overrides):
 
 def test_offset_observation_locates_the_uav_inside_its_voxel():
     assert "offset" not in UavNavEnv(permutation="perm1").observation_space.spaces
-    env = UavNavEnv(permutation="perm2", preset="ddpg", observe_offset=True)
+    env = UavNavEnv(permutation="perm2", algorithm="ddpg", observe_offset=True)
     obs, _ = env.reset(seed=1)
     assert np.allclose(obs["offset"], 0)  # episodes start at a voxel centre
     rng = np.random.default_rng(0)
@@ -304,16 +304,24 @@ def test_too_many_substeps_are_refused():
         EnvConfig(scene=SceneConfig(timestep=0.001), control_period=4.0)
 
 
-@pytest.mark.parametrize("preset, mode", [("ppo", "discrete"), ("dqn", "discrete"), ("ddpg", "continuous")])
-def test_a_preset_sets_table_one_reward_and_the_action_space(preset, mode):
-    env = gym.make(ENV_IDS["perm2"], preset=preset)
-    assert env.unwrapped.config.reward == REWARD_PRESETS[preset]
+@pytest.mark.parametrize("algorithm, mode", [("ppo", "discrete"), ("dqn", "discrete"), ("ddpg", "continuous")])
+def test_an_algorithm_sets_table_one_reward_and_the_action_space(algorithm, mode):
+    env = gym.make(ENV_IDS["perm2"], algorithm=algorithm)
+    assert env.unwrapped.config.reward == TABLE_I_REWARDS[algorithm]
     assert env.unwrapped.config.action_mode == mode
     expected = gym.spaces.Discrete(27) if mode == "discrete" else gym.spaces.Box(-1, 1, (3,), np.float32)
     assert env.action_space == expected
-    assert permutation_config("perm2", preset="ddpg", reward="dqn").reward == REWARD_PRESETS["dqn"]
-    with pytest.raises(ConfigError, match=r"EnvConfig\.preset='sac' is invalid: must be one of 'ppo', 'dqn', 'ddpg'"):
-        gym.make(ENV_IDS["perm2"], preset="sac")
+    assert permutation_config("perm2", algorithm="ddpg", reward="dqn").reward == TABLE_I_REWARDS["dqn"]
+    with pytest.raises(ConfigError, match=r"algorithm='sac' is invalid: must be one of ppo, dqn, ddpg"):
+        gym.make(ENV_IDS["perm2"], algorithm="sac")
+
+
+def test_the_older_keyword_preset_still_names_the_algorithm_with_a_warning():
+    with pytest.warns(DeprecationWarning, match="preset= is now algorithm="):
+        env = gym.make(ENV_IDS["perm2"], preset="ddpg")
+    assert env.unwrapped.config.action_mode == "continuous"
+    with pytest.raises(ValueError, match="not both"), pytest.warns(DeprecationWarning):
+        permutation_config("perm2", algorithm="dqn", preset="ddpg")
 
 
 def _fly_in_host(model, name_prefix: str) -> None:

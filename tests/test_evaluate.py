@@ -13,7 +13,7 @@ import pytest
 from uav_mujoco.agents.evaluation import evaluate, model_policy, outcome
 from uav_mujoco.agents.factory import build_model, make_vec_env
 from uav_mujoco.agents.loading import export_policy, infer_algorithm, load_model, save_model, vecnormalize_path
-from uav_mujoco.agents.presets import load_preset
+from uav_mujoco.agents.preset import AgentPreset
 from uav_mujoco.env.baselines import make_baseline
 from uav_mujoco.env.nav_env import make_env
 
@@ -58,12 +58,12 @@ def test_outcome_classification():
 
 @pytest.mark.parametrize("algorithm", ["ppo", "dqn"])
 def test_models_load_with_and_without_vecnormalize(tmp_path, algorithm, capsys):
-    preset = load_preset(algorithm)
-    preset["hyperparameters"].update(
+    tiny = (
         {"n_steps": 32, "batch_size": 32}
         if algorithm == "ppo"
         else {"learning_starts": 10, "buffer_size": 200, "batch_size": 16}
     )
+    preset = AgentPreset.load(algorithm).with_changes({"hyperparameters": tiny})
     venv = make_vec_env("perm1", preset, seed=0, n_envs=1)
     model = build_model(preset, venv, seed=0)
     model.learn(64)
@@ -107,12 +107,12 @@ def test_models_load_with_and_without_vecnormalize(tmp_path, algorithm, capsys):
 
 
 def test_a_preset_env_table_reaches_training_saving_and_loading(tmp_path):
-    from uav_mujoco.agents.loading import env_meta
-    from uav_mujoco.agents.presets import merge, parse_assignment
+    from uav_mujoco.agents.overrides import parse_assignment
 
-    preset = merge(load_preset("ddpg"), parse_assignment("env.command_speed=2.5"))
-    preset = merge(preset, parse_assignment("env.observe_velocity=true"))
-    preset["hyperparameters"].update({"learning_starts": 10, "buffer_size": 200, "batch_size": 16, "train_freq": 16})
+    preset = AgentPreset.load("ddpg").with_changes(parse_assignment("env.command_speed=2.5"))
+    preset = preset.with_changes(parse_assignment("env.observe_velocity=true"))
+    tiny = {"learning_starts": 10, "buffer_size": 200, "batch_size": 16, "train_freq": 16}
+    preset = preset.with_changes({"hyperparameters": tiny})
     venv = make_vec_env("perm1", preset, seed=0, n_envs=1)
     assert "velocity" in venv.observation_space.spaces
     model = build_model(preset, venv, seed=0)
@@ -120,15 +120,15 @@ def test_a_preset_env_table_reaches_training_saving_and_loading(tmp_path):
     model.learn(48)
     path = tmp_path / "m.zip"
     save_model(model, path, venv)
-    folder = export_policy(path, tmp_path / "policy", {"algorithm": "ddpg", **env_meta(preset)})
+    folder = export_policy(path, tmp_path / "policy", {"algorithm": "ddpg", "preset": preset.to_dict()})
     loaded = load_model(folder)
     env = loaded.make_env("perm2").unwrapped
     assert env.config.command_speed == 2.5 and env.config.observe_velocity
     result = evaluate(model_policy(loaded.model, None), loaded.make_env("perm1"), 2, 0)
     assert result.episodes == 2
     # the reward and action mode travel with the model too (a waypoint-mode DDPG flies waypoint moves)
-    other = {**env_meta(preset), "action_mode": "waypoint", "reward": "dqn"}
-    folder = export_policy(path, tmp_path / "waypoint", {"algorithm": "ddpg", **other})
+    other = preset.with_changes({"action_mode": "waypoint", "reward": "dqn"})
+    folder = export_policy(path, tmp_path / "waypoint", {"algorithm": "ddpg", "preset": other.to_dict()})
     config = load_model(folder).make_env("perm1").unwrapped.config
     assert config.action_mode == "waypoint" and config.reward.time == -0.05 and config.observe_velocity
     # the bare zip moved away from its settings: a clear error naming the mismatch and the fix
@@ -149,11 +149,11 @@ def test_a_preset_env_table_reaches_training_saving_and_loading(tmp_path):
     ],
 )
 def test_bad_preset_env_tables_are_refused(change, message):
-    from uav_mujoco.agents.presets import merge, parse_assignment
+    from uav_mujoco.agents.overrides import parse_assignment
     from uav_mujoco.errors import ConfigError
 
     with pytest.raises(ConfigError, match=message):
-        merge(load_preset("ddpg"), parse_assignment(change))
+        AgentPreset.load("ddpg").with_changes(parse_assignment(change))
 
 
 CLIS = {"evaluate": evaluate_cli.parse_args, "probe": probe_cli.main}

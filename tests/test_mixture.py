@@ -16,7 +16,7 @@ from test_agents import TINY  # the small DQN settings every short training test
 
 from uav_mujoco.agents.evaluation import evaluate
 from uav_mujoco.agents.factory import ALGORITHM_CLASSES
-from uav_mujoco.agents.presets import load_preset, merge
+from uav_mujoco.agents.preset import AgentPreset
 from uav_mujoco.env.baselines import make_baseline
 from uav_mujoco.env.mixture import MixedPermutationEnv
 from uav_mujoco.env.nav_env import make_env
@@ -31,13 +31,13 @@ def _same_obs(a: dict, b: dict) -> bool:
 
 
 def test_a_seeded_mixture_episode_is_its_permutations_own_episode():
-    mixture = make_env("perm2+perm6", preset="dqn")
+    mixture = make_env("perm2+perm6", algorithm="dqn")
     assert isinstance(mixture, MixedPermutationEnv)
     drawn = []
     for seed in range(12):
         obs, info = mixture.reset(seed=seed)
         drawn.append(info["permutation"])
-        alone = make_env(info["permutation"], preset="dqn")
+        alone = make_env(info["permutation"], algorithm="dqn")
         obs_alone, _ = alone.reset(seed=seed)
         assert _same_obs(obs, obs_alone)
         np.testing.assert_array_equal(mixture.unwrapped.episode.start, alone.unwrapped.episode.start)
@@ -63,7 +63,7 @@ def test_unseeded_mixture_resets_continue_a_reproducible_stream():
             out.append((info["permutation"], obs["goal"].tobytes()))
         return out
 
-    a, b = make_env("perm1+perm3+perm5", preset="ppo"), make_env("perm1+perm3+perm5", preset="ppo")
+    a, b = make_env("perm1+perm3+perm5", algorithm="ppo"), make_env("perm1+perm3+perm5", algorithm="ppo")
     first = stream(a)
     assert first == stream(b)
     assert len({name for name, _ in first}) >= 2
@@ -71,7 +71,7 @@ def test_unseeded_mixture_resets_continue_a_reproducible_stream():
 
 
 def test_baselines_fly_a_mixture_with_their_known_results():
-    env = make_env("perm1+perm2", preset="dqn")
+    env = make_env("perm1+perm2", algorithm="dqn")
     astar = make_baseline("astar", env)
     result = evaluate(astar, env, 8, 5_000_000, astar.reset)
     assert result.success_rate == 1.0 and result.spl == pytest.approx(1.0, abs=0.01)
@@ -94,7 +94,9 @@ def test_bad_mixture_names_are_refused_naming_the_part(stages, message):
 
 def test_mixture_parts_must_share_their_spaces():
     with pytest.raises(ConfigError, match="observation or action spaces differ"):
-        MixedPermutationEnv([make_env("perm1", preset="dqn"), make_env("perm2", preset="ddpg")], ("perm1", "perm2"))
+        MixedPermutationEnv(
+            [make_env("perm1", algorithm="dqn"), make_env("perm2", algorithm="ddpg")], ("perm1", "perm2")
+        )
 
 
 def _curriculum(tmp_path: Path, name: str, stages: str, *extra: str) -> subprocess.CompletedProcess:
@@ -192,11 +194,11 @@ def test_init_from_is_checked_where_it_enters(tmp_path):
             "built with policy.net_arch=[128, 128], this run's preset asks policy.net_arch=[64, 64]",
         ),
     ):
-        preset = merge(load_preset("dqn"), {"policy": change})
+        preset = AgentPreset.load("dqn").with_changes({"policy": change})
         with pytest.raises(ConfigError, match=re.escape(message)):
             _checked(algorithms=("dqn",), init_from=source, presets={"dqn": preset})
     _checked(
         algorithms=("dqn",),
         init_from=source,
-        presets={"dqn": merge(load_preset("dqn"), {"policy": {"conv2_padding": 1}})},
+        presets={"dqn": AgentPreset.load("dqn").with_changes({"policy": {"conv2_padding": 1}})},
     )

@@ -4,7 +4,7 @@ torch = pytest.importorskip("torch")
 pytest.importorskip("stable_baselines3")
 
 from uav_mujoco.agents.occupancy_penalty import occupied_share  # noqa: E402
-from uav_mujoco.agents.presets import load_preset, merge  # noqa: E402
+from uav_mujoco.agents.preset import AgentPreset  # noqa: E402
 from uav_mujoco.errors import ConfigError  # noqa: E402
 
 C = 7  # centre index of a 15^3 map
@@ -38,7 +38,7 @@ def penalised_preset(scale=30.0, **changes):
         "env": {"waypoint_origin": "voxel", "waypoint_snap": True},
         "hyperparameters": {"occupancy_penalty": scale, "learning_starts": 50, "batch_size": 32, "train_freq": 25},
     }
-    return merge(merge(load_preset("ddpg", "tuned"), recipe), changes)
+    return AgentPreset.load("ddpg", "tuned").with_changes(recipe).with_changes(changes)
 
 
 def test_ddpg_actor_reads_the_critic_minus_the_penalty_and_keeps_it_after_loading(tmp_path):
@@ -88,4 +88,4 @@ def test_occupancy_penalty_is_refused_where_it_cannot_read_the_moves_target(chan
 def test_dqn_and_ppo_presets_have_no_occupancy_penalty():
     for algorithm in ("ppo", "dqn"):
         with pytest.raises(ConfigError, match="override hyperparameters key 'occupancy_penalty' is invalid"):
-            merge(load_preset(algorithm), {"hyperparameters": {"occupancy_penalty": 1.0}})
+            AgentPreset.load(algorithm).with_changes({"hyperparameters": {"occupancy_penalty": 1.0}})

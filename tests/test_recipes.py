@@ -57,12 +57,12 @@ def test_every_committed_recipe_loads_with_all_its_phases_checked():
     for name in COMMITTED:  # the paper's own configuration, for the rows that compare
         paper = load_recipe(RECIPES / f"{name}_paper.toml")
         preset = paper.preset(0)
-        assert paper.variant == "paper" and preset["map_channels"] == ["occupancy"] and preset["reward_scales"] == {}
-        assert preset["action_mode"] == ("continuous" if name == "ddpg" else "discrete")
+        assert paper.preset_file == "paper" and preset.map_channels == ("occupancy",) and preset.reward_scales == {}
+        assert preset.action_mode == ("continuous" if name == "ddpg" else "discrete")
     dqn = load_recipe(RECIPES / "dqn.toml")
     last = dqn.preset(len(dqn.phases) - 1)
-    assert last["reward_scales"] == {"step": -0.2} and last["hyperparameters"]["exploration_final_eps"] == 0.05
-    assert dqn.preset(0)["reward_scales"] == {} and dqn.preset(0)["map_channels"] == ["occupancy", "visited"]
+    assert last.reward_scales == {"step": -0.2} and last.hyperparameters.exploration_final_eps == 0.05
+    assert dqn.preset(0).reward_scales == {} and dqn.preset(0).map_channels == ("occupancy", "visited")
 
 
 @pytest.mark.parametrize(
@@ -134,7 +134,7 @@ def test_a_recipe_runs_end_to_end_shortened_and_its_policy_loads_with_its_env(tm
 
     run = _smoke("dqn", tmp_path)
     meta = _check_policy_record(run, "dqn")
-    assert meta["cap_steps"] == 200 and meta["reward_scales"] == {"step": -0.2}
+    assert meta["cap_steps"] == 200 and meta["preset"]["reward_scales"] == {"step": -0.2}
     # each later phase started from the previous phase's final model: steps accumulate
     steps = [p["timesteps"] for p in meta["phases"]]
     assert steps == sorted(steps) and len(set(steps)) == len(steps)
@@ -233,7 +233,7 @@ def test_the_main_job_is_argparses_defaults_and_a_seed_changes_only_the_seed():
     assert main.advance_threshold == 0.9 and main.torch_threads == 1
     for algorithm in main.algorithms:
         preset = main.preset(algorithm)
-        assert preset["variant"] == "tuned" and preset["map_channels"] == ["occupancy", "visited"]
+        assert preset.preset_file == "tuned" and preset.map_channels == ("occupancy", "visited")
     seeded = script.build_config(p.parse_args(["--seed", "1"]), p)
     differ = {k for k, v in asdict(main).items() if asdict(seeded)[k] != v}
     assert differ == {"seed"}

@@ -65,7 +65,8 @@ def main(argv: list[str] | None = None) -> int:
     model = args.run / args.algo / f"stage{k + 1}_{permutation}" / f"{args.which}_model.zip"
     preset = config["presets"][args.algo]
     command = (args.run / "command.txt").read_text().strip() if (args.run / "command.txt").exists() else ""
-    from uav_mujoco.agents.loading import env_meta, export_policy, load_model
+    from uav_mujoco.agents.loading import export_policy, load_model
+    from uav_mujoco.agents.preset import AgentPreset
 
     meta = {
         "algorithm": args.algo,
@@ -73,8 +74,7 @@ def main(argv: list[str] | None = None) -> int:
         "permutation": permutation,
         "which": args.which,
         "stages": config["stages"],
-        "variant": preset.get("variant", "paper"),
-        **env_meta(preset),
+        "preset": AgentPreset.from_dict(preset, f"{args.run}/config.json presets.{args.algo}").to_dict(),
         "trained_by": command,
         "timesteps": None,
     }

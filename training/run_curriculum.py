@@ -38,7 +38,7 @@ reach their levels in 12k."""
 
 def parse_steps(text: str) -> tuple[int, dict[str, int]]:
     """``--steps-per-stage``: 'N' for every algorithm, or 'ppo=N,dqn=M,...' (unnamed ones: the largest)."""
-    from uav_mujoco.agents.presets import ALGORITHMS
+    from uav_mujoco.agents.preset import ALGORITHMS
 
     def count(raw: str) -> int:
         try:
@@ -65,7 +65,7 @@ def parse_steps(text: str) -> tuple[int, dict[str, int]]:
 
 
 def parser() -> argparse.ArgumentParser:
-    from uav_mujoco.agents.presets import ALGORITHMS
+    from uav_mujoco.agents.preset import ALGORITHMS
     from uav_mujoco.env.config import PERMUTATIONS
     from uav_mujoco.env.sensor import MAP_CHANNELS
 
@@ -161,7 +161,8 @@ def parser() -> argparse.ArgumentParser:
 
 
 def build_config(args: argparse.Namespace, p: argparse.ArgumentParser):
-    from uav_mujoco.agents.presets import ALGORITHMS, deep_update, split_assignments
+    from uav_mujoco.agents.overrides import deep_update, split_assignments
+    from uav_mujoco.agents.preset import ALGORITHMS
     from uav_mujoco.errors import ConfigError
     from uav_mujoco.training.run_config import RunConfig, resolve_presets
 

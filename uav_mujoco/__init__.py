@@ -17,7 +17,7 @@ import gymnasium as gym  # noqa: E402
 
 from uav_mujoco.env.config import PERMUTATIONS, EnvConfig, Permutation, permutation_config  # noqa: E402
 from uav_mujoco.env.nav_env import UavNavEnv  # noqa: E402
-from uav_mujoco.env.rewards import REWARD_PRESETS, RewardConfig  # noqa: E402
+from uav_mujoco.env.rewards import REWARD_PRESETS, TABLE_I_REWARDS, RewardConfig  # noqa: E402
 from uav_mujoco.env.sensor import MapConfig, VoxelSensor  # noqa: E402
 from uav_mujoco.errors import ConfigError, LayoutError  # noqa: E402
 from uav_mujoco.scene.build import Scene, build_scene  # noqa: E402
@@ -58,6 +58,7 @@ __all__ = [
     "LayoutError",
     "MapConfig",
     "Permutation",
+    "TABLE_I_REWARDS",
     "REWARD_PRESETS",
     "RewardConfig",
     "Scene",

@@ -1,7 +1,8 @@
-"""SB3 model construction from presets, and moving or freezing the shared features extractor."""
+"""SB3 model construction from agent presets (``AgentPreset``), and moving or freezing the shared features extractor."""
 
 from __future__ import annotations
 
+from dataclasses import asdict
 from typing import Any, Callable
 
 import gymnasium as gym
@@ -18,10 +19,8 @@ from torch import nn
 from uav_mujoco.agents.collision_replay import CollisionReplayBuffer
 from uav_mujoco.agents.extractor import VoxelExtractor
 from uav_mujoco.agents.occupancy_penalty import occupied_share
-from uav_mujoco.agents.presets import DEFAULT_CONV2_PADDING, preset_reward
+from uav_mujoco.agents.preset import DEFAULT_CONV2_PADDING, AgentPreset, DDPGHyperparameters, PPOHyperparameters
 from uav_mujoco.agents.seeds import ENV_SEED_STRIDE
-from uav_mujoco.env.nav_env import make_env
-from uav_mujoco.env.sensor import MapConfig
 
 
 class DDPGTwoRates(DDPG):
@@ -148,22 +147,9 @@ class DDPGTwoRates(DDPG):
 ALGORITHM_CLASSES: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "dqn": DQN, "ddpg": DDPGTwoRates}
 
 
-def preset_env(permutation: str, preset: dict[str, Any]) -> gym.Env:
-    """The env an algorithm preset trains and is evaluated on: its reward (with ``reward_scales``), action
-    mode, map channels and ``env`` table (EnvConfig fields)."""
-    channels = tuple(preset.get("map_channels", ("occupancy",)))
-    return make_env(
-        permutation,
-        reward=preset_reward(preset),
-        action_mode=preset["action_mode"],
-        map=MapConfig(channels=channels),
-        **preset.get("env", {}),
-    )
-
-
-def env_factory(permutation: str, preset: dict[str, Any], seed: int) -> Callable[[], gym.Env]:
+def env_factory(permutation: str, preset: AgentPreset, seed: int) -> Callable[[], gym.Env]:
     def make() -> gym.Env:
-        env = preset_env(permutation, preset)
+        env = preset.make_env(permutation)
         env.reset(seed=seed)
         return gym.wrappers.RecordEpisodeStatistics(env)
 
@@ -171,90 +157,72 @@ def env_factory(permutation: str, preset: dict[str, Any], seed: int) -> Callable
 
 
 def make_vec_env(
-    permutation: str, preset: dict[str, Any], seed: int, n_envs: int | None = None, vec: str = "dummy"
+    permutation: str, preset: AgentPreset, seed: int, n_envs: int | None = None, vec: str = "dummy"
 ) -> VecEnv:
     """Training envs of a permutation (VecNormalize on the reward where the preset asks, as for PPO)."""
-    n = n_envs or preset["n_envs"]
+    n = n_envs or preset.n_envs
     fns = [env_factory(permutation, preset, seed + ENV_SEED_STRIDE * i) for i in range(n)]
     venv: VecEnv = SubprocVecEnv(fns) if vec == "subproc" and n > 1 else DummyVecEnv(fns)
     venv.seed(seed)
-    if preset.get("vec_normalize"):
+    if preset.vec_normalize:
         # the reward only: the extractor scales the goal itself, and a per-axis running normalisation of
         # g bent the direction g/|g| it computes by a median 36 degrees within 1 m of the goal
-        venv = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=preset["hyperparameters"].get("gamma", 0.99))
+        venv = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=preset.hyperparameters.gamma)
     return venv
 
 
-def policy_kwargs(preset: dict[str, Any]) -> dict[str, Any]:
+def policy_kwargs(preset: AgentPreset) -> dict[str, Any]:
     """A fresh dict per model (SB3 keeps it by reference and DDPG adds keys to it)."""
-    policy = dict(preset.get("policy", {}))
-    kwargs: dict[str, Any] = {
-        "features_extractor_class": VoxelExtractor,
-        "net_arch": list(policy.get("net_arch", [128, 128])),
-    }
-    if "n_critics" in policy:
-        kwargs["n_critics"] = int(policy["n_critics"])
-    if policy.get("share_extractor"):
+    policy = preset.policy
+    kwargs: dict[str, Any] = {"features_extractor_class": VoxelExtractor, "net_arch": list(policy.net_arch)}
+    if preset.algorithm == "ddpg":
+        kwargs["n_critics"] = policy.n_critics
+    if policy.share_extractor:
         kwargs["share_features_extractor"] = True
-    if policy.get("conv2_padding", DEFAULT_CONV2_PADDING) != DEFAULT_CONV2_PADDING:  # the default keeps SB3's kwargs
-        kwargs["features_extractor_kwargs"] = {"conv2_padding": int(policy["conv2_padding"])}
+    if policy.conv2_padding != DEFAULT_CONV2_PADDING:  # the default keeps SB3's kwargs
+        kwargs["features_extractor_kwargs"] = {"conv2_padding": policy.conv2_padding}
     kwargs["optimizer_kwargs"] = optimizer_kwargs(preset)
     return kwargs
 
 
-def optimizer_kwargs(preset: dict[str, Any]) -> dict[str, Any]:
+def optimizer_kwargs(preset: AgentPreset) -> dict[str, Any]:
     """Adam's arguments: the fused CPU kernel (one pass over all parameters, the same update as the
     per-parameter loop up to rounding),
     SB3's own defaults otherwise (PPO's eps 1e-5, which passing any ``optimizer_kwargs`` would drop),
     and the preset's weight decay (L2, as Table II's DDPG)."""
     kwargs: dict[str, Any] = {"fused": True}
-    if preset["algorithm"] == "ppo":
+    if preset.algorithm == "ppo":
         kwargs["eps"] = 1e-5
-    if "weight_decay" in preset["hyperparameters"]:
-        kwargs["weight_decay"] = preset["hyperparameters"]["weight_decay"]
+    if isinstance(preset.hyperparameters, DDPGHyperparameters):
+        kwargs["weight_decay"] = preset.hyperparameters.weight_decay
     return kwargs
 
 
-COUNTS = (
-    "n_steps",
-    "batch_size",
-    "n_epochs",
-    "train_freq",
-    "gradient_steps",
-    "target_update_interval",
-    "learning_starts",
-)
-"""Hyperparameters SB3 takes as integers (a TOML or ``--set`` value may arrive as a float)."""
-
-
-def hyperparameters(preset: dict[str, Any]) -> dict[str, Any]:
+def hyperparameters(preset: AgentPreset) -> dict[str, Any]:
     """The preset's hyperparameters as the algorithm's constructor (or ``load``) takes them; weight decay
-    goes to the optimizer instead (``policy_kwargs``)."""
-    hyper = dict(preset["hyperparameters"])
+    goes to the optimizer instead (``policy_kwargs``), the continued schedule to ``set_stage_schedule``."""
+    hyper = asdict(preset.hyperparameters)
     hyper.pop("weight_decay", None)
-    hyper.pop("gradient_steps_continued", None)  # a stage's schedule, set by stage_gradient_steps
+    hyper.pop("gradient_steps_continued", None)
     if hyper.get("occupancy_penalty", 0.0) > 0.0:
-        hyper["occupancy_channel"] = occupancy_channel(preset)
-    for key in ("buffer_size", *COUNTS):
-        if key in hyper:
-            hyper[key] = int(hyper[key])
+        hyper["occupancy_channel"] = preset.occupancy_channel
     return hyper
 
 
-def stage_gradient_steps(preset: dict[str, Any], continued: bool) -> int | None:
+def stage_gradient_steps(preset: AgentPreset, continued: bool) -> int | None:
     """Gradient steps per ``train_freq`` of an off-policy stage (None for PPO): ``gradient_steps``, or
     ``gradient_steps_continued`` where that is set (> 0) and the stage starts from trained weights
     (``continued``: a stage after the run's first, or a first stage under ``--init-from``). DDPG from new
     weights needs its six updates per 20 env steps to learn permutation 1 in 4k steps; from a trained
-    model two learned the later stages as well (README, Learning evidence)."""
-    hyper = preset["hyperparameters"]
-    if "gradient_steps" not in hyper:
+    model two learned the later stages as well (docs/experiments/update-schedule.md)."""
+    hyper = preset.hyperparameters
+    if isinstance(hyper, PPOHyperparameters):
         return None
-    later = int(hyper.get("gradient_steps_continued", 0))
-    return later if continued and later > 0 else int(hyper["gradient_steps"])
+    later = hyper.gradient_steps_continued
+    return later if continued and later > 0 else hyper.gradient_steps
 
 
-def set_stage_schedule(model: BaseAlgorithm, preset: dict[str, Any], continued: bool) -> int | None:
+def set_stage_schedule(model: BaseAlgorithm, preset: AgentPreset, continued: bool) -> int | None:
     """Give an off-policy ``model`` its stage's ``stage_gradient_steps`` (a loaded model holds its saved
     count, so this is set whichever way the model came); returns the count, None for PPO."""
     steps = stage_gradient_steps(preset, continued)
@@ -263,54 +231,46 @@ def set_stage_schedule(model: BaseAlgorithm, preset: dict[str, Any], continued: 
     return steps
 
 
-def occupancy_channel(preset: dict[str, Any]) -> int:
-    """Index of the 'occupancy' channel in the preset's map (validate() has checked it is there where used)."""
-    return list(preset.get("map_channels", ["occupancy"])).index("occupancy")
-
-
-def replay_settings(preset: dict[str, Any]) -> dict[str, Any]:
+def replay_settings(preset: AgentPreset) -> dict[str, Any]:
     """Replay-buffer arguments of the off-policy algorithms (none for PPO); with a preset's
     ``collision_replay`` share above 0, the buffer that mixes in known-rule collisions."""
-    if preset["algorithm"] not in ("dqn", "ddpg"):
+    if preset.algorithm not in ("dqn", "ddpg"):
         return {}
     kwargs: dict[str, Any] = {"handle_timeout_termination": True}
-    share = float(preset.get("collision_replay", 0.0))
-    if share <= 0.0:
+    if preset.collision_replay <= 0.0:
         return {"replay_buffer_kwargs": kwargs}
-    reward = preset_reward(preset)
+    reward = preset.reward_config()
     kwargs.update(
-        share=share,
-        occupancy_channel=occupancy_channel(preset),
+        share=float(preset.collision_replay),
+        occupancy_channel=preset.occupancy_channel,
         collision_reward=reward.collision,
         time_reward=reward.time,
         step_reward=reward.step,
-        discrete=preset["action_mode"] == "discrete",
+        discrete=preset.action_mode == "discrete",
     )
     return {"replay_buffer_class": CollisionReplayBuffer, "replay_buffer_kwargs": kwargs}
 
 
 def build_model(
-    preset: dict[str, Any], venv: VecEnv, seed: int, tensorboard_log: str | None = None, device: str = "cpu"
+    preset: AgentPreset, venv: VecEnv, seed: int, tensorboard_log: str | None = None, device: str = "cpu"
 ) -> BaseAlgorithm:
     kwargs: dict[str, Any] = dict(
         policy_kwargs=policy_kwargs(preset), seed=seed, verbose=0, device=device, tensorboard_log=tensorboard_log
     )
-    if preset["algorithm"] == "ddpg":
+    if preset.algorithm == "ddpg":
         n_actions = int(np.prod(venv.action_space.shape or (1,)))
-        kwargs["action_noise"] = OrnsteinUhlenbeckActionNoise(
-            np.zeros(n_actions), preset.get("ou_sigma", 0.2) * np.ones(n_actions)
-        )
-    algorithm = ALGORITHM_CLASSES[preset["algorithm"]]
+        kwargs["action_noise"] = OrnsteinUhlenbeckActionNoise(np.zeros(n_actions), preset.ou_sigma * np.ones(n_actions))
+    algorithm = ALGORITHM_CLASSES[preset.algorithm]
     return algorithm("MultiInputPolicy", venv, **hyperparameters(preset), **replay_settings(preset), **kwargs)
 
 
-def load_to_continue(preset: dict[str, Any], path, venv: VecEnv) -> BaseAlgorithm:
+def load_to_continue(preset: AgentPreset, path, venv: VecEnv) -> BaseAlgorithm:
     """A saved model's weights (and step count) under ``preset``'s hyperparameters and replay settings.
 
     SB3's ``load`` restores every hyperparameter stored in the zip, so a run started from another run's
     model (``RunConfig.init_from``) would otherwise train with the source's learning rate, exploration
     schedule and update schedule whatever its own preset and ``--set`` say."""
-    algorithm = ALGORITHM_CLASSES[preset["algorithm"]]
+    algorithm = ALGORITHM_CLASSES[preset.algorithm]
     return algorithm.load(path, env=venv, device="cpu", **hyperparameters(preset), **replay_settings(preset))
 
 

@@ -2,7 +2,8 @@
 
 A saved model is ``NAME.zip`` (SB3) plus, for algorithms trained under ``VecNormalize``,
 ``NAME_vecnormalize.pkl`` beside it. A *policy folder* (``results/policies/<algo>/``) holds
-``model.zip`` (+ ``model_vecnormalize.pkl``) and ``policy.json`` (algorithm, permutation, command).
+``model.zip`` (+ ``model_vecnormalize.pkl``) and ``policy.json``: how it was trained and, under
+``"preset"``, its ``AgentPreset`` (``to_dict``), from which ``load_model`` rebuilds its env.
 """
 
 from __future__ import annotations
@@ -15,8 +16,8 @@ from typing import Any
 
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-from uav_mujoco.agents.factory import ALGORITHM_CLASSES, preset_env
-from uav_mujoco.agents.presets import DEFAULT_CONV2_PADDING, ENV_FIXED
+from uav_mujoco.agents.factory import ALGORITHM_CLASSES
+from uav_mujoco.agents.preset import DEFAULT_CONV2_PADDING, ENV_FIXED, AgentPreset
 from uav_mujoco.atomic import atomic_path, write_bytes_atomic
 
 POLICY_FILE = "policy.json"
@@ -79,56 +80,45 @@ class LoadedModel:
     vec_normalize: VecNormalize | None
     path: Path
     meta: dict
+    """The policy's record (policy.json, or what its run folder says)."""
+    preset: AgentPreset
+    """The agent preset it was trained with: the env it flies comes from here."""
 
     def make_env(self, permutation: str, **env_kwargs):
-        """The env this model flies: its algorithm's reward and action mode, its map channels and the
-        EnvConfig fields of its preset's ``env`` table, as saved with it; ``env_kwargs`` change other
-        EnvConfig fields (``max_episode_steps``, ``observe_velocity`` ...). ValueError when that env's
-        observations are not the model's (a zip moved out of its run folder lost its settings)."""
-        fixed = sorted(set(env_kwargs) & {*ENV_FIXED, "preset"})
+        """The env this model flies (``preset.make_env``); ``env_kwargs`` change EnvConfig fields other than
+        the ones it was trained with (``max_episode_steps``, ``observe_velocity`` ...). ValueError when that
+        env's observations are not the model's (a zip moved out of its run folder lost its settings)."""
+        fixed = sorted(set(env_kwargs) & {*ENV_FIXED, "preset", "algorithm"})
         if fixed:
             raise ValueError(
                 f"make_env({fixed[0]}=...) is invalid: a policy flies the {fixed[0]} it was trained with "
                 f"(its policy.json); change other EnvConfig fields only"
             )
-        meta = {**self.meta, "env": {**self.meta.get("env", {}), **env_kwargs}}
-        env = _model_env(permutation, self.algorithm, meta)
+        env = self.preset.make_env(permutation, **env_kwargs)
         expected = getattr(self.model, "observation_space", None)
         if expected is not None and env.observation_space != expected:
             env.close()
             raise ValueError(
                 f"model={str(self.path)!r} expects observations {expected}, but its saved settings "
-                f"(map_channels={self.meta.get('map_channels')}, env={meta['env']}) give "
+                f"(map_channels={list(self.preset.map_channels)}, env={self.preset.env}) give "
                 f"{env.observation_space}: keep the model inside its run folder (whose config.json holds "
                 f"them) or export it with training/export_policy.py into a policy folder"
             )
         return env
 
 
-def _model_env(permutation: str, algorithm: str, meta: dict):
-    """The preset's env recipe (``factory.preset_env``) from a model's saved settings; policy folders saved
-    before reward and action mode were recorded fly the algorithm's Table I reward and action mode."""
-    from uav_mujoco.env.config import ALGORITHM_PRESETS
-
-    reward, mode = ALGORITHM_PRESETS[algorithm]
-    settings = {"reward": reward, "action_mode": mode, **{k: meta[k] for k in ENV_KEYS if k in meta}}
-    return preset_env(permutation, settings)
+LEGACY_ENV_KEYS = ("reward", "reward_scales", "action_mode", "map_channels", "env")
+"""The env keys policy folders held before they held the whole preset."""
 
 
-ENV_KEYS = ("reward", "reward_scales", "action_mode", "map_channels", "env")
-"""The preset keys that define an algorithm's env (what ``factory.preset_env`` reads), saved with a model."""
-
-
-def env_meta(preset: dict) -> dict:
-    """What a saved model needs to rebuild its env: the preset's reward, action mode, map channels and
-    ``env`` table."""
-    return {
-        "reward": preset["reward"],
-        "action_mode": preset["action_mode"],
-        "map_channels": list(preset.get("map_channels", ["occupancy"])),
-        "env": dict(preset.get("env", {})),
-        "reward_scales": dict(preset.get("reward_scales", {})),
-    }
+def saved_preset(algorithm: str, meta: dict, where: str) -> AgentPreset:
+    """The agent preset of a model's record: its ``"preset"``; for a record from before presets were saved,
+    the algorithm's paper preset with the record's env keys (Table I reward and the paper's action mode
+    where it names none: hyperparameters do not matter to flying)."""
+    if "preset" in meta:
+        return AgentPreset.from_dict(meta["preset"], f"{where} preset")
+    legacy = {k: meta[k] for k in LEGACY_ENV_KEYS if k in meta}
+    return AgentPreset.load(algorithm).with_changes(legacy, where)
 
 
 def resolve_model_path(path: str | Path) -> Path:
@@ -145,24 +135,24 @@ def resolve_model_path(path: str | Path) -> Path:
 
 def load_model(path: str | Path, algorithm: str | None = None) -> LoadedModel:
     """Load a model zip or a policy folder, with its VecNormalize statistics where it has them, and the
-    env it was trained with (``env_meta``'s keys, from policy.json or its run folder)."""
+    agent preset it was trained with (from policy.json, or the config.json of its run folder)."""
     path = resolve_model_path(path)
     meta_path = path.parent / POLICY_FILE
     meta = json.loads(meta_path.read_text()) if path.name == MODEL_FILE and meta_path.exists() else {}
     algorithm = algorithm or meta.get("algorithm") or infer_algorithm(path)
-    if "map_channels" not in meta:
-        meta = {**meta, **_run_folder_meta(path, algorithm)}
     if algorithm not in ALGORITHM_CLASSES:
         raise ValueError(f"algorithm={algorithm!r} is invalid: must be one of {', '.join(ALGORITHM_CLASSES)}")
+    if "preset" not in meta and not any(k in meta for k in LEGACY_ENV_KEYS):
+        meta = {**meta, **_run_folder_record(path, algorithm)}
+    preset = saved_preset(algorithm, meta, str(meta_path if meta else path))
     model = ALGORITHM_CLASSES[algorithm].load(path, device="cpu")
     stats = vecnormalize_path(path)
     vec_normalize = None
-    meta.setdefault("map_channels", ["occupancy"])
     if stats.exists():  # the statistics' wrapper needs an env of the model's spaces
-        vec_normalize = VecNormalize.load(str(stats), DummyVecEnv([lambda: _model_env("perm1", algorithm, meta)]))
+        vec_normalize = VecNormalize.load(str(stats), DummyVecEnv([lambda: preset.make_env("perm1")]))
         vec_normalize.training = False
         vec_normalize.norm_reward = False
-    return LoadedModel(algorithm, model, vec_normalize, path, meta)
+    return LoadedModel(algorithm, model, vec_normalize, path, meta, preset)
 
 
 def run_folder_of(path: str | Path) -> Path | None:
@@ -173,16 +163,15 @@ def run_folder_of(path: str | Path) -> Path | None:
     return None
 
 
-def _run_folder_meta(path: Path, algorithm: str) -> dict:
-    """The env settings a model inside a curriculum run folder was trained with (from its config.json)."""
+def _run_folder_record(path: Path, algorithm: str) -> dict:
+    """``{"preset": ...}`` of a model inside a curriculum run folder (from its config.json), or {}."""
     folder = run_folder_of(path)
     if folder is None:
         return {}
     try:
-        preset = json.loads((folder / "config.json").read_text())["presets"][algorithm]
+        return {"preset": json.loads((folder / "config.json").read_text())["presets"][algorithm]}
     except (json.JSONDecodeError, KeyError, TypeError):
         return {}
-    return env_meta(preset)
 
 
 def export_policy(model_path: str | Path, folder: str | Path, meta: dict) -> Path:

@@ -21,18 +21,47 @@ from __future__ import annotations
 
 import itertools
 import numbers
+from typing import TYPE_CHECKING
 
 import gymnasium as gym
 import numpy as np
 
 from uav_mujoco.env.moves import MoveTrajectory
+from uav_mujoco.errors import ConfigError
 from uav_mujoco.lattice.grid import VoxelGrid
+
+if TYPE_CHECKING:
+    from uav_mujoco.env.config import EnvConfig
 
 DISCRETE, CONTINUOUS, WAYPOINT = "discrete", "continuous", "waypoint"
 MODE_NAMES = (DISCRETE, CONTINUOUS, WAYPOINT)
 DIRECTIONS = np.array(list(itertools.product((-1, 0, 1), repeat=3)), dtype=np.float64)
 HOVER = 13
 """Index of (0, 0, 0): hold the centre of the current voxel."""
+
+ALGORITHM_ACTION_MODES = {"ppo": (DISCRETE, CONTINUOUS, WAYPOINT), "dqn": (DISCRETE,), "ddpg": (CONTINUOUS, WAYPOINT)}
+"""The action-mode rule: the modes each algorithm can fly, the paper's first (PPO and DQN choose among the
+27 moves of Eq. 1; DDPG outputs a continuous velocity). DQN needs a discrete space, DDPG a continuous one."""
+ALGORITHMS = tuple(ALGORITHM_ACTION_MODES)
+
+
+def paper_action_mode(algorithm: str) -> str:
+    """The action mode the paper gives ``algorithm``."""
+    return ALGORITHM_ACTION_MODES[check_algorithm(algorithm)][0]
+
+
+def check_algorithm(algorithm: str, field: str = "algorithm") -> str:
+    if algorithm not in ALGORITHM_ACTION_MODES:
+        raise ConfigError(f"{field}={algorithm!r} is invalid: must be one of {', '.join(ALGORITHMS)}")
+    return algorithm
+
+
+def check_action_mode(algorithm: str, mode: str, field: str = "action_mode") -> str:
+    """``mode`` if ``algorithm`` can fly it; otherwise a ConfigError naming the modes it takes."""
+    allowed = ALGORITHM_ACTION_MODES[check_algorithm(algorithm)]
+    if mode not in allowed:
+        raise ConfigError(f"{field}={mode!r} does not fit {algorithm}: it takes {' or '.join(map(repr, allowed))}")
+    return mode
 
 
 def direction_index(direction) -> int:
@@ -177,3 +206,16 @@ def action_space(mode: str) -> gym.Space:
     if mode == DISCRETE:
         return gym.spaces.Discrete(len(DIRECTIONS))
     return gym.spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
+
+
+def make_action_mode(config: EnvConfig, grid: VoxelGrid) -> ActionMode:
+    """The controller of ``config.action_mode`` on ``grid``, with the UAV's limits."""
+    uav = config.scene.uav
+    if config.action_mode in (DISCRETE, WAYPOINT):
+        lag = uav.mass / uav.velocity_gain
+        if config.action_mode == DISCRETE:
+            return DiscreteMoves(grid, config.move_time, config.position_gain, servo_lag=lag)
+        return WaypointMoves(
+            grid, config.move_time, config.position_gain, lag, origin=config.waypoint_origin, snap=config.waypoint_snap
+        )
+    return VelocityCommand(config.speed_scale)

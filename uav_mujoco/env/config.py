@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field, replace
+from typing import Any
 
-from uav_mujoco.env.actions import MODE_NAMES, WAYPOINT_ORIGINS
+from uav_mujoco.env.actions import MODE_NAMES, WAYPOINT_ORIGINS, check_algorithm, paper_action_mode
 from uav_mujoco.env.rewards import RewardConfig
 from uav_mujoco.env.sensor import MapConfig
 from uav_mujoco.errors import check_choice, check_int_range, check_non_negative, check_positive, fail
@@ -15,8 +17,6 @@ DEFAULT_PERIODS = {"discrete": 0.4, "continuous": 0.2, "waypoint": 0.4}
 rest: with the default 3 g force limit a minimum-jerk move needs about 0.32 s, plus time to settle."""
 MAX_CONTROL_PERIOD = 5.0
 MAX_SUBSTEPS = 500
-ALGORITHM_PRESETS = {"ppo": ("ppo", "discrete"), "dqn": ("dqn", "discrete"), "ddpg": ("ddpg", "continuous")}
-"""``preset=`` name -> (Table I reward preset, action mode) of the paper's algorithm."""
 
 
 @dataclass(frozen=True)
@@ -193,34 +193,49 @@ PERMUTATIONS = {
 }
 
 
-def permutation_config(name: str, preset: str | None = None, **overrides) -> EnvConfig:
+def permutation_config(name: str, algorithm: str | None = None, **overrides) -> EnvConfig:
     """The EnvConfig of a Table III permutation ('perm1'..'perm6' or 'complex'), with field overrides.
 
-    ``preset`` ('ppo', 'dqn' or 'ddpg'; default 'ppo') sets the algorithm's Table I reward and its action
-    mode together; an explicit ``reward`` or ``action_mode`` wins over it. ``reward`` may be a preset name
-    or a RewardConfig. A ``scene`` given here is used as it is; otherwise the permutation's scene kind and
-    mover count are applied to SceneConfig().
+    ``algorithm`` ('ppo', 'dqn' or 'ddpg'; default 'ppo') sets the paper's env of that algorithm: its
+    Table I reward and its action mode (``actions.ALGORITHM_ACTION_MODES``); an explicit ``reward`` or
+    ``action_mode`` wins over it. ``reward`` may be a Table I reward name or a RewardConfig. A ``scene``
+    given here is used as it is; otherwise the permutation's scene kind and mover count are applied to
+    SceneConfig(). (``preset=`` is the older name of ``algorithm=``.)
     """
     check_choice("permutation", "name", name, PERMUTATIONS)
-    if preset is not None:
-        check_choice("EnvConfig", "preset", preset, ALGORITHM_PRESETS)
-    reward_name, mode = ALGORITHM_PRESETS[preset or "ppo"]
-    overrides.setdefault("action_mode", mode)
+    algorithm = algorithm_argument(algorithm, overrides)
+    reward_name = algorithm or "ppo"
+    overrides.setdefault("action_mode", paper_action_mode(reward_name))
     perm = PERMUTATIONS[name]
     scene = overrides.pop("scene", None) or replace(SceneConfig(), kind=perm.kind, n_movers=perm.n_movers)
-    reward = overrides.pop("reward", reward_name)
-    if isinstance(reward, str):
-        reward = RewardConfig.preset(reward)
-    unknown = set(overrides) - set(EnvConfig.__dataclass_fields__)
-    if unknown:
-        fail(
-            "permutation_config",
-            "overrides",
-            sorted(unknown),
-            f"unknown EnvConfig fields; valid are {sorted(EnvConfig.__dataclass_fields__)}",
-        )
-    base = dict(
-        scene=scene, reward=reward, target_distance=perm.target_distance, max_episode_steps=perm.max_episode_steps
+    overrides = env_overrides({"reward": reward_name, **overrides}, "permutation_config")
+    base: dict[str, Any] = dict(
+        scene=scene, target_distance=perm.target_distance, max_episode_steps=perm.max_episode_steps
     )
     base.update(overrides)
     return EnvConfig(**base)
+
+
+def algorithm_argument(algorithm: str | None, overrides: dict) -> str | None:
+    """The ``algorithm=`` of an env constructor, taking the older keyword ``preset=`` from ``overrides``
+    (with a DeprecationWarning); checked against the algorithms."""
+    if "preset" in overrides:
+        older = overrides.pop("preset")
+        warnings.warn("the env keyword preset= is now algorithm=", DeprecationWarning, stacklevel=3)
+        if algorithm is not None and older is not None and older != algorithm:
+            raise ValueError(f"give algorithm={algorithm!r} or preset={older!r} (its older name), not both")
+        algorithm = algorithm or older
+    return None if algorithm is None else check_algorithm(algorithm)
+
+
+def env_overrides(overrides: dict, where: str) -> dict:
+    """EnvConfig field overrides as given to an env constructor, checked: unknown fields raise (listing
+    the valid ones) and a ``reward`` given by name becomes its Table I RewardConfig."""
+    unknown = sorted(set(overrides) - set(EnvConfig.__dataclass_fields__))
+    if unknown:
+        fail(
+            where, "overrides", unknown, f"unknown EnvConfig fields; valid are {sorted(EnvConfig.__dataclass_fields__)}"
+        )
+    if isinstance(overrides.get("reward"), str):
+        overrides = {**overrides, "reward": RewardConfig.table_i(overrides["reward"])}
+    return overrides

@@ -10,21 +10,11 @@ import mujoco
 import numpy as np
 
 from uav_mujoco.env import rewards
-from uav_mujoco.env.actions import (
-    DISCRETE,
-    WAYPOINT,
-    ActionMode,
-    DiscreteMoves,
-    VelocityCommand,
-    WaypointMoves,
-    action_space,
-)
-from uav_mujoco.env.config import PERMUTATIONS, EnvConfig, permutation_config
+from uav_mujoco.env.actions import ActionMode, action_space, make_action_mode
+from uav_mujoco.env.config import PERMUTATIONS, EnvConfig, algorithm_argument, env_overrides, permutation_config
 from uav_mujoco.env.mixture import MixedPermutationEnv, is_mixture, mixture_parts
-from uav_mujoco.env.rewards import RewardConfig
 from uav_mujoco.env.sensor import VoxelSensor
 from uav_mujoco.env.spawn import Episode, sample_episode
-from uav_mujoco.errors import ConfigError
 from uav_mujoco.gl import fast_render_flags, make_renderer
 from uav_mujoco.lattice.planning import GridPlanner
 from uav_mujoco.scene.build import KIND_DYNAMIC, Scene, build_scene
@@ -34,9 +24,9 @@ from uav_mujoco.scene.reuse import ReusedModel
 class UavNavEnv(gym.Env):
     """Fly a velocity-controlled quadrotor to a 3D goal, seeing a local voxel map and the goal vector.
 
-    ``UavNavEnv(config)``, or ``UavNavEnv(permutation="perm3", preset="dqn")`` with any EnvConfig field as
-    a keyword (``preset`` sets the algorithm's reward and action mode). A discrete step lands on the
-    target voxel centre at rest (see ``actions.DiscreteMoves``).
+    ``UavNavEnv(config)``, or ``UavNavEnv(permutation="perm3", algorithm="dqn")`` with any EnvConfig field
+    as a keyword (``algorithm`` sets the paper's reward and action mode of that algorithm; ``preset=`` is its
+    older name). A discrete step lands on the target voxel centre at rest (see ``actions.DiscreteMoves``).
     Each reset builds a fresh layout from ``reset(seed=...)``.
     """
 
@@ -47,23 +37,16 @@ class UavNavEnv(gym.Env):
         config: EnvConfig | None = None,
         render_mode: str | None = None,
         permutation: str | None = None,
-        preset: str | None = None,
+        algorithm: str | None = None,
         **overrides: Any,
     ):
-        if config is not None and (permutation is not None or preset is not None):
-            raise ValueError("give either config or permutation/preset, not both")
+        algorithm = algorithm_argument(algorithm, overrides)
+        if config is not None and (permutation is not None or algorithm is not None):
+            raise ValueError("give either config or permutation/algorithm, not both")
         if config is None:
-            config = permutation_config(permutation or "perm1", preset=preset, **overrides)
+            config = permutation_config(permutation or "perm1", algorithm, **overrides)
         elif overrides:
-            unknown = set(overrides) - set(EnvConfig.__dataclass_fields__)
-            if unknown:
-                raise ConfigError(
-                    f"UavNavEnv overrides {sorted(unknown)} are invalid: valid EnvConfig fields are "
-                    f"{sorted(EnvConfig.__dataclass_fields__)}"
-                )
-            if isinstance(overrides.get("reward"), str):
-                overrides["reward"] = RewardConfig.preset(overrides["reward"])
-            config = replace(config, **overrides)
+            config = replace(config, **env_overrides(overrides, "UavNavEnv"))
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode={render_mode!r} is invalid: must be None or 'rgb_array'")
         self.config = config
@@ -306,27 +289,19 @@ MOVER_UPDATE = 0.1
 less than the 0.4 m contact distance of a mover and the UAV, so it cannot pass through the UAV unseen."""
 
 
-def make_action_mode(config: EnvConfig, grid) -> ActionMode:
-    """The controller of ``config.action_mode`` on ``grid``, with the UAV's limits."""
-    uav = config.scene.uav
-    if config.action_mode in (DISCRETE, WAYPOINT):
-        lag = uav.mass / uav.velocity_gain
-        if config.action_mode == DISCRETE:
-            return DiscreteMoves(grid, config.move_time, config.position_gain, servo_lag=lag)
-        return WaypointMoves(
-            grid, config.move_time, config.position_gain, lag, origin=config.waypoint_origin, snap=config.waypoint_snap
-        )
-    return VelocityCommand(config.speed_scale)
-
-
-def make_env(permutation: str, preset: str | None = None, **overrides: Any) -> gym.Env:
+def make_env(permutation: str, algorithm: str | None = None, **overrides: Any) -> gym.Env:
     """The one env recipe: a Table III permutation's ``UavNavEnv`` under its ``TimeLimit``.
 
-    ``preset`` ('ppo', 'dqn', 'ddpg') sets the algorithm's reward and action mode; ``overrides`` set any
-    EnvConfig field (an explicit ``reward`` or ``action_mode`` wins over the preset). A mixture name,
+    ``algorithm`` ('ppo', 'dqn', 'ddpg') sets the paper's reward and action mode of that algorithm;
+    ``overrides`` set any EnvConfig field (an explicit ``reward`` or ``action_mode`` wins). A mixture name,
     ``perm2+perm6``, gives a ``MixedPermutationEnv`` whose every episode draws one of its permutations."""
+    algorithm = algorithm_argument(algorithm, overrides)
     if is_mixture(permutation):
         names = mixture_parts(permutation, tuple(PERMUTATIONS))
-        return MixedPermutationEnv([make_env(n, preset, **overrides) for n in names], names)
-    env = UavNavEnv(permutation=permutation, preset=preset, **overrides)
-    return gym.wrappers.TimeLimit(env, env.config.max_episode_steps)
+        return MixedPermutationEnv([make_env(n, algorithm, **overrides) for n in names], names)
+    return env_of_config(permutation_config(permutation, algorithm, **overrides))
+
+
+def env_of_config(config: EnvConfig) -> gym.Env:
+    """``config``'s ``UavNavEnv`` under its ``TimeLimit``, as ``make_env`` builds it."""
+    return gym.wrappers.TimeLimit(UavNavEnv(config), config.max_episode_steps)

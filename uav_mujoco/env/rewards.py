@@ -66,9 +66,12 @@ class RewardConfig:
                 fail("RewardConfig", f.name, value, "must be a finite number")
 
     @classmethod
-    def preset(cls, name: str) -> "RewardConfig":
-        check_choice("RewardConfig", "preset", name, REWARD_PRESETS)
-        return REWARD_PRESETS[name]
+    def table_i(cls, name: str) -> "RewardConfig":
+        """Table I's reward of algorithm ``name`` ('dqn', 'ddpg' or 'ppo')."""
+        check_choice("RewardConfig", "reward", name, TABLE_I_REWARDS)
+        return TABLE_I_REWARDS[name]
+
+    preset = table_i  # its older name
 
     def combine(self, terms: dict[str, float]) -> tuple[float, dict[str, float]]:
         """Scaled terms keyed ``reward_<term>`` and their sum."""
@@ -76,9 +79,9 @@ class RewardConfig:
         return float(sum(scaled.values())), scaled
 
 
-# Table I of the paper.
-REWARD_PRESETS = {
+TABLE_I_REWARDS = {  # Table I of the paper: the reward scales of each algorithm
     "dqn": RewardConfig(goal=100.0, collision=-30.0, dist=4.0, time=-0.05, step=-0.001),
     "ddpg": RewardConfig(goal=100.0, collision=-30.0, dist=4.0, time=0.0, step=-0.001),
     "ppo": RewardConfig(goal=10.0, collision=-10.0, dist=0.1, time=0.0, step=-0.001),
 }
+REWARD_PRESETS = TABLE_I_REWARDS  # its older name

@@ -31,7 +31,6 @@ from uav_mujoco.agents.factory import (
     freeze_extractor,
     load_to_continue,
     make_vec_env,
-    preset_env,
     set_stage_schedule,
 )
 from uav_mujoco.agents.loading import resolve_model_path, save_model, vecnormalize_path
@@ -92,7 +91,7 @@ class AlgorithmRun:
 
     # -- evaluation ----------------------------------------------------------------------------------
     def _evaluate_row(self, model, venv, k: int, permutation: str, stage_start: int) -> dict:
-        env = preset_env(permutation, self.preset)
+        env = self.preset.make_env(permutation)
         vecnorm = venv if isinstance(venv, VecNormalize) else None
         result = evaluate(model_policy(model, vecnorm), env, self.config.eval_episodes, EVAL_SEED_BASE)
         env.close()
@@ -190,10 +189,10 @@ class AlgorithmRun:
         """The stage's gradient steps per ``train_freq`` (``factory.stage_gradient_steps``), whichever way
         the model came (new, carried, resumed or ``init_from``: a loaded model holds its saved value)."""
         steps = set_stage_schedule(model, self.preset, continued=k > first or self.config.init_from is not None)
-        hyper = self.preset["hyperparameters"]
-        if steps is not None and steps != int(hyper["gradient_steps"]):
+        hyper = self.preset.hyperparameters
+        if steps is not None and steps != getattr(hyper, "gradient_steps", None):
             self.reporter.line(
-                f"{self.label(k)}: {steps} gradient steps every {hyper['train_freq']} env steps "
+                f"{self.label(k)}: {steps} gradient steps every {getattr(hyper, 'train_freq', '?')} env steps "
                 f"(from trained weights: hyperparameters.gradient_steps_continued)"
             )
 
@@ -249,7 +248,7 @@ class AlgorithmRun:
         vecnorm = venv if isinstance(venv, VecNormalize) else None
         record_policy_video(
             model_policy(model, vecnorm),
-            preset_env(perm, self.preset),
+            self.preset.make_env(perm),
             self.stage_dir(k) / "rollout.mp4",
             seed=EVAL_SEED_BASE,
         )

@@ -40,7 +40,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from uav_mujoco.agents.presets import ALGORITHMS, VARIANTS, deep_update, load_preset, merge
+from uav_mujoco.agents.overrides import deep_update
+from uav_mujoco.agents.preset import ALGORITHMS, PRESET_FILES, AgentPreset
 from uav_mujoco.errors import ConfigError
 from uav_mujoco.training.run_config import RunConfig
 
@@ -81,7 +82,7 @@ class Recipe:
     name: str
     """The file's stem: ``training/recipes/dqn.toml`` is recipe ``dqn``."""
     algorithm: str
-    variant: str
+    preset_file: str
     seed: int
     torch_threads: int | str
     phases: tuple[Phase, ...]
@@ -103,15 +104,11 @@ class Recipe:
         for k in range(len(self.phases)):
             self.run_config(k)  # each phase's own checks, before anything trains
 
-    def preset(self, k: int) -> dict[str, Any]:
-        """The resolved preset of phase ``k`` (0-based): the preset file, the recipe's and the phase's overrides."""
-        preset = load_preset(self.algorithm, self.variant)
+    def preset(self, k: int) -> AgentPreset:
+        """The agent preset of phase ``k`` (0-based): the preset file, the recipe's and the phase's overrides."""
         where = f"recipe {self.name!r}"
-        if self.overrides:
-            preset = merge(preset, self.overrides, f"{where} [overrides]")
-        if self.phases[k].overrides:
-            preset = merge(preset, self.phases[k].overrides, f"{where} phase {self.phases[k].name!r} overrides")
-        return preset
+        preset = AgentPreset.load(self.algorithm, self.preset_file).with_changes(self.overrides, f"{where} [overrides]")
+        return preset.with_changes(self.phases[k].overrides, f"{where} phase {self.phases[k].name!r} overrides")
 
     def run_config(self, k: int, init_from: str | None = None) -> RunConfig:
         """Phase ``k`` as a curriculum run; later phases start from ``init_from`` (the previous phase's model)."""
@@ -155,16 +152,17 @@ def parse_recipe(text: str, name: str) -> Recipe:
     algorithm = raw.get("algorithm")
     if algorithm not in ALGORITHMS:
         raise ConfigError(f"recipe {name!r} algorithm={algorithm!r} is invalid: must be one of {', '.join(ALGORITHMS)}")
-    variant = raw.get("preset", "tuned")
-    if variant not in VARIANTS:
-        raise ConfigError(f"recipe {name!r} preset={variant!r} is invalid: must be one of {', '.join(VARIANTS)}")
+    preset_file = raw.get("preset", "tuned")
+    if preset_file not in PRESET_FILES:
+        allowed = ", ".join(PRESET_FILES)
+        raise ConfigError(f"recipe {name!r} preset={preset_file!r} is invalid: must be one of {allowed}")
     phases = raw.get("phase", [])
     if not isinstance(phases, list):
         raise ConfigError(f"recipe {name!r}: 'phase' must be an array of tables, written [[phase]]")
     return Recipe(
         name=name,
         algorithm=algorithm,
-        variant=variant,
+        preset_file=preset_file,
         seed=raw.get("seed", 0),
         torch_threads=raw.get("torch_threads", 1),
         phases=tuple(_phase(p, k, name) for k, p in enumerate(phases)),

@@ -21,10 +21,11 @@ import subprocess
 from importlib import metadata
 from pathlib import Path
 
-from uav_mujoco.agents.loading import env_meta, export_policy
+from uav_mujoco.agents.loading import export_policy
 from uav_mujoco.atomic import write_bytes_atomic
 from uav_mujoco.training.curriculum import run_curriculum
 from uav_mujoco.training.recipe import Recipe
+from uav_mujoco.training.run_config import RunConfig
 from uav_mujoco.training.run_state import RunFolderError, load_rows
 
 RECIPE_FILE = "recipe.toml"
@@ -66,7 +67,7 @@ def run_recipe(recipe: Recipe, text: str, run_dir: str | Path, source: str, prog
         config = recipe.run_config(k, init_from)
         folder = phase_dir(run_dir, recipe, k)
         written = folder / "config.json"
-        if written.exists() and written.read_text() != config.to_json():
+        if written.exists() and RunConfig.from_json(written.read_text(), written) != config:
             raise RunFolderError(f"{written} is not phase {phase.name!r} of this recipe: start a new run folder")
         command = f"python training/run_curriculum.py --recipe {source}  # phase {k + 1}/{len(recipe.phases)}"
         run_curriculum(config, folder, command=command, progress_bar=progress_bar)
@@ -102,7 +103,7 @@ def policy_record(recipe: Recipe, run_dir: Path, source: str) -> dict:
     return {
         "name": recipe.name,
         "algorithm": recipe.algorithm,
-        "variant": recipe.variant,
+        "preset_file": recipe.preset_file,
         "recipe": source,
         "recipe_sha256": recipe.sha256,
         "cap_steps": recipe.cap_steps,
@@ -114,8 +115,7 @@ def policy_record(recipe: Recipe, run_dir: Path, source: str) -> dict:
         "timesteps": steps,
         "wall_time_s": round(wall, 1),
         "phases": phases,
-        "preset": preset,
-        **env_meta(preset),
+        "preset": preset.to_dict(),
     }
 
 

@@ -4,12 +4,11 @@ touching any file) and the presets it resolves."""
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
 
 from uav_mujoco.agents.loading import infer_algorithm, resolve_model_path, saved_architecture
-from uav_mujoco.agents.presets import ALGORITHMS, DEFAULT_CONV2_PADDING, load_preset, merge
+from uav_mujoco.agents.preset import ALGORITHMS, AgentPreset
 from uav_mujoco.agents.seeds import check_training_seed
 from uav_mujoco.env.config import PERMUTATIONS
 from uav_mujoco.env.mixture import mixture_parts
@@ -40,8 +39,8 @@ class RunConfig:
     eval_freq: int = 5_000
     """Stage steps between evaluations; a checkpoint is committed with each (see ``run_state``)."""
     eval_episodes: int = 20
-    presets: dict[str, dict[str, Any]] = field(default_factory=dict)
-    """Resolved preset per algorithm."""
+    presets: dict[str, AgentPreset] = field(default_factory=dict)
+    """The agent preset of each algorithm (an algorithm it does not name: its paper preset)."""
     record_video: bool = True
     init_from: str | None = None
     """A saved model (zip or policy folder) whose weights start the first stage instead of new ones: a
@@ -111,9 +110,9 @@ class RunConfig:
                 f"{self.algorithms[0]} run (use --algo {algorithm})"
             )
         # its weights keep their own network: a [policy] key that asks for another one would be ignored
-        policy = self.preset(algorithm).get("policy", {})
+        policy = self.preset(algorithm).policy
         for key, saved in architecture.items():
-            wanted = policy.get(key, DEFAULT_CONV2_PADDING if key == "conv2_padding" else saved)
+            wanted = getattr(policy, key)
             if isinstance(saved, list):
                 wanted = list(wanted)
             if wanted != saved:
@@ -123,11 +122,13 @@ class RunConfig:
                     f"{saved!r} or start from new weights"
                 )
 
-    def preset(self, algorithm: str) -> dict[str, Any]:
-        return self.presets.get(algorithm) or load_preset(algorithm)
+    def preset(self, algorithm: str) -> AgentPreset:
+        return self.presets.get(algorithm) or AgentPreset.load(algorithm)
 
     def to_json(self) -> str:
-        return json.dumps(asdict(self), indent=2, sort_keys=True)
+        raw = {f.name: getattr(self, f.name) for f in fields(self)}
+        raw["presets"] = {a: p.to_dict() for a, p in self.presets.items()}
+        return json.dumps(raw, indent=2, sort_keys=True)
 
     @classmethod
     def from_json(cls, text: str, path: str | Path = "config.json") -> "RunConfig":
@@ -136,8 +137,9 @@ class RunConfig:
             raw = json.loads(text)
             raw.pop("checkpoint_freq", None)  # older runs: checkpoints now come with every evaluation
             raw["algorithms"], raw["stages"] = tuple(raw["algorithms"]), tuple(raw["stages"])
+            raw["presets"] = {a: AgentPreset.from_dict(p, f"{path} presets.{a}") for a, p in raw["presets"].items()}
             return cls(**raw)
-        except (json.JSONDecodeError, KeyError, TypeError) as error:
+        except (json.JSONDecodeError, KeyError, TypeError, ConfigError) as error:
             raise RunFolderError(
                 f"{path} is unreadable ({type(error).__name__}: {error}): it is not the config "
                 f"of a run; restore it from command.txt's command or start a new run"
@@ -145,13 +147,12 @@ class RunConfig:
 
 
 def resolve_presets(
-    algorithms, changes_all: dict, changes_by_algo: dict[str, dict], variant: str = "tuned"
-) -> dict[str, dict]:
-    out = {}
-    for a in algorithms:
-        base = load_preset(a, variant)
-        preset = merge(base, changes_all, "override") if changes_all else base
-        if changes_by_algo.get(a):
-            preset = merge(preset, changes_by_algo[a], f"{a} override")
-        out[a] = preset
-    return out
+    algorithms, changes_all: dict, changes_by_algo: dict[str, dict], preset_file: str = "tuned"
+) -> dict[str, AgentPreset]:
+    """Each algorithm's ``preset_file`` preset with the changes for every algorithm, then its own."""
+    return {
+        a: AgentPreset.load(a, preset_file)
+        .with_changes(changes_all, "override")
+        .with_changes(changes_by_algo.get(a, {}), f"{a} override")
+        for a in algorithms
+    }

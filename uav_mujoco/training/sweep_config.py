@@ -26,7 +26,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from uav_mujoco.agents.presets import ALGORITHMS, VARIANTS, parse_assignment
+from uav_mujoco.agents.overrides import parse_assignment
+from uav_mujoco.agents.preset import ALGORITHMS, PRESET_FILES
 from uav_mujoco.env.config import PERMUTATIONS
 from uav_mujoco.env.mixture import MIXTURE_SEPARATOR, unknown_part
 from uav_mujoco.errors import ConfigError
@@ -88,7 +89,7 @@ class SweepConfig:
         if not isinstance(self.name, str) or not NAME.match(self.name):
             _fail("name", self.name, "must be letters, digits, '_', '-' or '.'")
         _check_list("algorithms", self.algorithms, ALGORITHMS)
-        _check_list("presets", self.presets, VARIANTS)
+        _check_list("presets", self.presets, PRESET_FILES)
         _check_list("stages", self.stages, tuple(PERMUTATIONS), mixtures=True)
         if not self.seeds or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in self.seeds):
             _fail("seeds", list(self.seeds), "must be a non-empty list of integers >= 0")

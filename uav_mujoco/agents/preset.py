@@ -1,0 +1,455 @@
+"""The agent preset: every setting of one agent, typed and checked at construction (``AgentPreset``).
+
+An agent preset is the agent-side twin of ``EnvConfig``: the algorithm, its typed hyperparameters
+(``PPOHyperparameters``, ``DQNHyperparameters``, ``DDPGHyperparameters``), the network
+(``PolicyNetwork``), and the env it trains on (Table I reward, action mode, map channels, reward scales,
+other EnvConfig fields). ``AgentPreset.load(algorithm, "paper" | "tuned")`` reads a *preset file*
+(``presets/<algo>.toml``: Table II; ``presets/<algo>_tuned.toml``: the changes it lists);
+``with_changes`` applies overrides (a recipe's tables, ``--set``) in the files' own layout;
+``to_dict``/``from_dict`` are the serialised form that run folders (``config.json``) and policy folders
+(``policy.json``) hold; ``env_config(permutation)`` / ``make_env(permutation)`` are the one route from an
+agent to its env.
+
+Vocabulary: the *algorithm* (``ppo``, ``dqn``, ``ddpg``), its *Table I reward* (named by the algorithm,
+``RewardConfig.table_i``), the *preset file* (``paper`` or ``tuned``) and the *recipe* (a training
+script of phases, ``uav_mujoco.training.recipe``) are four different things.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from dataclasses import dataclass, field, fields, replace
+from importlib import resources
+from typing import Any, ClassVar, Union
+
+import gymnasium as gym
+
+from uav_mujoco.env.actions import ALGORITHMS, WAYPOINT, check_action_mode, check_algorithm, paper_action_mode
+from uav_mujoco.env.config import EnvConfig, permutation_config
+from uav_mujoco.env.mixture import MixedPermutationEnv, is_mixture, mixture_parts
+from uav_mujoco.env.rewards import TABLE_I_REWARDS, RewardConfig
+from uav_mujoco.env.sensor import MAP_CHANNELS, MapConfig
+from uav_mujoco.errors import ConfigError
+
+PRESET_FILES = ("paper", "tuned")
+"""``paper``: Table II exactly (``presets/<algo>.toml``). ``tuned``: the settings that learn within a
+two-core CPU budget (``presets/<algo>_tuned.toml``: the paper file with the changes it lists)."""
+
+ENV_FIXED = ("scene", "map", "reward", "action_mode")
+"""EnvConfig fields a preset sets through its own keys (permutation, map_channels, reward, action_mode)."""
+
+DEFAULT_CONV2_PADDING = 1
+"""``[policy] conv2_padding`` where a preset or a saved model does not say: the extractor of the committed
+policies (``extractor.VoxelExtractor``; 0 is the cheaper unpadded layer)."""
+
+
+def _check_numbers(owner: Any, where: str) -> None:
+    """Each field of a hyperparameter dataclass: an integer where annotated ``int`` (an integral float
+    such as ``1e5`` is taken), otherwise a finite number; booleans and NaN are refused."""
+    for f in fields(owner):
+        value = getattr(owner, f.name)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ConfigError(f"{where}.{f.name}={value!r} is invalid: must be a finite number")
+        if f.type == "int":
+            if value != int(value):
+                raise ConfigError(f"{where}.{f.name}={value!r} is invalid: must be an integer")
+            object.__setattr__(owner, f.name, int(value))
+
+
+@dataclass(frozen=True)
+class PPOHyperparameters:
+    """Table II's PPO settings (SB3 ``PPO`` arguments)."""
+
+    learning_rate: float
+    n_steps: int
+    batch_size: int
+    n_epochs: int
+    gamma: float
+    ent_coef: float
+
+    def __post_init__(self) -> None:
+        _check_numbers(self, "hyperparameters")
+        _at_least(self, "hyperparameters", ("n_steps", "batch_size", "n_epochs"), 1)
+
+
+@dataclass(frozen=True)
+class DQNHyperparameters:
+    """Table II's DQN settings (SB3 ``DQN`` arguments) and ``gradient_steps_continued`` (not in Table II:
+    gradient steps per ``train_freq`` in a stage started from trained weights; 0: ``gradient_steps``)."""
+
+    learning_rate: float
+    batch_size: int
+    buffer_size: int
+    gamma: float
+    tau: float
+    target_update_interval: int
+    train_freq: int
+    gradient_steps: int
+    exploration_initial_eps: float
+    exploration_final_eps: float
+    exploration_fraction: float
+    learning_starts: int
+    gradient_steps_continued: int = 0
+
+    def __post_init__(self) -> None:
+        _check_numbers(self, "hyperparameters")
+        _at_least(self, "hyperparameters", ("batch_size", "buffer_size", "target_update_interval", "train_freq"), 1)
+        _check_continued(self)
+
+
+@dataclass(frozen=True)
+class DDPGHyperparameters:
+    """Table II's DDPG settings (``factory.DDPGTwoRates`` arguments; the actor's and the critic's learning
+    rates apart), with TD3's options off by default and two extensions not in the paper."""
+
+    learning_rate: float
+    critic_learning_rate: float
+    batch_size: int
+    buffer_size: int
+    tau: float
+    gamma: float
+    train_freq: int
+    gradient_steps: int
+    weight_decay: float
+    learning_starts: int
+    gradient_steps_continued: int = 0
+    policy_delay: int = 1
+    """DDPG: the actor and targets follow every critic step (TD3: 2)."""
+    target_policy_noise: float = 0.0
+    target_noise_clip: float = 0.0
+    occupancy_penalty: float = 0.0
+    """Actor-loss cost of moves aimed at occupied voxels (``occupancy_penalty.py``; waypoints, voxel origin)."""
+
+    def __post_init__(self) -> None:
+        _check_numbers(self, "hyperparameters")
+        _at_least(self, "hyperparameters", ("batch_size", "buffer_size", "train_freq", "policy_delay"), 1)
+        _check_continued(self)
+        for name in ("target_policy_noise", "target_noise_clip", "occupancy_penalty", "weight_decay"):
+            if getattr(self, name) < 0:
+                raise ConfigError(
+                    f"hyperparameters.{name}={getattr(self, name)!r} is invalid: must be a finite number >= 0"
+                )
+
+
+Hyperparameters = Union[PPOHyperparameters, DQNHyperparameters, DDPGHyperparameters]
+HYPERPARAMETERS: dict[str, type] = {"ppo": PPOHyperparameters, "dqn": DQNHyperparameters, "ddpg": DDPGHyperparameters}
+
+
+def _at_least(owner: Any, where: str, names: tuple[str, ...], low: int) -> None:
+    for name in names:
+        if getattr(owner, name) < low:
+            raise ConfigError(f"{where}.{name}={getattr(owner, name)!r} is invalid: must be an integer >= {low}")
+
+
+def _check_continued(hyper: DQNHyperparameters | DDPGHyperparameters) -> None:
+    if hyper.gradient_steps_continued < 0:
+        raise ConfigError(
+            f"hyperparameters.gradient_steps_continued={hyper.gradient_steps_continued!r} is invalid: must be an "
+            "integer >= 0 (gradient steps per train_freq in stages started from trained weights; 0: gradient_steps)"
+        )
+
+
+@dataclass(frozen=True)
+class PolicyNetwork:
+    """The preset's ``[policy]`` table: the heads after ``VoxelExtractor`` and the extractor's options."""
+
+    net_arch: tuple[int, ...] = (128, 128)
+    conv2_padding: int = DEFAULT_CONV2_PADDING
+    """0 drops the second conv layer's zero padding (5 -> 2 per side, a cheaper update)."""
+    n_critics: int = 1
+    """DDPG's single critic (2: TD3's clipped double-Q target)."""
+    share_extractor: bool = False
+    """DDPG: one extractor for actor and critic, trained by the critic (DrQ-v2)."""
+
+    KEYS: ClassVar[dict[str, tuple[str, ...]]] = {
+        "ppo": ("net_arch", "conv2_padding"),
+        "dqn": ("net_arch", "conv2_padding"),
+        "ddpg": ("net_arch", "conv2_padding", "n_critics", "share_extractor"),
+    }
+    """The keys each algorithm's ``[policy]`` table takes."""
+
+    def __post_init__(self) -> None:
+        arch = self.net_arch
+        if not isinstance(arch, (list, tuple)) or not all(
+            isinstance(n, int) and not isinstance(n, bool) and n >= 1 for n in arch
+        ):
+            raise ConfigError(f"policy.net_arch={arch!r} is invalid: must be a list of layer widths >= 1")
+        object.__setattr__(self, "net_arch", tuple(arch))
+        if isinstance(self.conv2_padding, bool) or self.conv2_padding not in (0, 1):
+            raise ConfigError(
+                f"policy.conv2_padding={self.conv2_padding!r} is invalid: must be 0 or 1 (1: the default extractor)"
+            )
+        if isinstance(self.n_critics, bool) or not isinstance(self.n_critics, int) or not 1 <= self.n_critics <= 4:
+            raise ConfigError(f"policy.n_critics={self.n_critics!r} is invalid: must be an integer from 1 to 4")
+        if not isinstance(self.share_extractor, bool):
+            raise ConfigError(f"policy.share_extractor={self.share_extractor!r} is invalid: must be true or false")
+
+
+TOP_KEYS = {
+    "ppo": ("algorithm", "reward", "action_mode", "n_envs", "vec_normalize", "map_channels"),
+    "dqn": ("algorithm", "reward", "action_mode", "n_envs", "vec_normalize", "map_channels", "collision_replay"),
+    "ddpg": (
+        "algorithm", "reward", "action_mode", "n_envs", "vec_normalize", "map_channels", "collision_replay", "ou_sigma",
+    ),
+}  # fmt: skip
+"""The plain keys of each algorithm's preset files, in their order; the tables follow."""
+TABLES = ("hyperparameters", "policy", "reward_scales", "env")
+PRESET_FILE_KEY = "preset_file"
+
+
+@dataclass(frozen=True)
+class AgentPreset:
+    """Every setting of one agent; ``from_dict`` / ``load`` build it, ``__post_init__`` checks it whole."""
+
+    algorithm: str
+    reward: str
+    """The Table I reward the scales start from (``RewardConfig.table_i``)."""
+    action_mode: str
+    hyperparameters: Hyperparameters
+    n_envs: int = 1
+    vec_normalize: bool = False
+    """Normalise the reward with SB3's ``VecNormalize`` (PPO)."""
+    map_channels: tuple[str, ...] = ("occupancy",)
+    collision_replay: float = 0.0
+    """DQN, DDPG: share in [0, 1) of each replay batch made of known-rule collisions (``collision_replay.py``)."""
+    ou_sigma: float = 0.2
+    """DDPG: the Ornstein-Uhlenbeck exploration noise."""
+    policy: PolicyNetwork = field(default_factory=PolicyNetwork)
+    reward_scales: dict[str, float] = field(default_factory=dict)
+    """RewardConfig scales replacing the Table I reward's; empty: Table I exactly."""
+    env: dict[str, Any] = field(default_factory=dict)
+    """Other EnvConfig fields of the agent's env (``observe_velocity``, ``command_speed`` ...)."""
+    preset_file: str = "paper"
+    """The preset file it started from (``paper`` or ``tuned``)."""
+
+    def __post_init__(self) -> None:
+        check_algorithm(self.algorithm)
+        check_action_mode(self.algorithm, self.action_mode)
+        if self.reward not in TABLE_I_REWARDS:
+            raise ConfigError(f"reward={self.reward!r} is invalid: must be one of {', '.join(TABLE_I_REWARDS)}")
+        if self.preset_file not in PRESET_FILES:
+            raise ConfigError(f"preset={self.preset_file!r} is invalid: must be one of {', '.join(PRESET_FILES)}")
+        if not isinstance(self.hyperparameters, HYPERPARAMETERS[self.algorithm]):
+            raise ConfigError(f"hyperparameters of {self.algorithm} must be {HYPERPARAMETERS[self.algorithm].__name__}")
+        if isinstance(self.n_envs, bool) or not isinstance(self.n_envs, int) or self.n_envs < 1:
+            raise ConfigError(f"n_envs={self.n_envs!r} is invalid: must be an integer >= 1")
+        if not isinstance(self.vec_normalize, bool):
+            raise ConfigError(f"vec_normalize={self.vec_normalize!r} is invalid: must be true or false")
+        channels = self.map_channels
+        if not isinstance(channels, (list, tuple)):
+            raise ConfigError(
+                f"map_channels={channels!r} is invalid: must be a list of channels from {', '.join(MAP_CHANNELS)}"
+            )
+        object.__setattr__(self, "map_channels", tuple(channels))
+        MapConfig(channels=self.map_channels)  # the map's own check: known, distinct, non-empty
+        if not 0 < self.ou_sigma < math.inf:
+            raise ConfigError(f"ou_sigma={self.ou_sigma!r} is invalid: must be a finite number > 0")
+        self.reward_config()  # the reward's own checks: known scales, finite values
+        self._check_env()
+        self._check_collision_replay()
+        self._check_occupancy_penalty()
+
+    # -- construction ---------------------------------------------------------------------------------
+    @classmethod
+    def load(cls, algorithm: str, preset_file: str = "paper") -> "AgentPreset":
+        """The ``preset_file`` preset of ``algorithm`` (``paper``: Table II)."""
+        check_algorithm(algorithm)
+        if preset_file not in PRESET_FILES:
+            raise ConfigError(f"preset={preset_file!r} is invalid: must be one of {', '.join(PRESET_FILES)}")
+        folder = resources.files(__package__).joinpath("presets")
+        raw = tomllib.loads(folder.joinpath(f"{algorithm}.toml").read_text())
+        if preset_file != "paper":
+            changes = tomllib.loads(folder.joinpath(f"{algorithm}_{preset_file}.toml").read_text())
+            raw = merge_tables(raw, changes, f"{algorithm}_{preset_file}.toml")
+        return cls.from_dict({**raw, PRESET_FILE_KEY: preset_file}, f"presets/{algorithm}.toml")
+
+    @classmethod
+    def from_dict(cls, raw: dict[str, Any], where: str = "preset") -> "AgentPreset":
+        """A preset from its serialised form (a preset file's layout; ``variant`` is the older name of
+        ``preset_file``); unknown keys raise, listing the valid ones."""
+        raw = dict(raw)
+        if "variant" in raw:
+            raw.setdefault(PRESET_FILE_KEY, raw.pop("variant"))
+            raw.pop("variant", None)
+        algorithm = check_algorithm(str(raw.get("algorithm")), f"{where} algorithm")
+        valid = (*TOP_KEYS[algorithm], *TABLES, PRESET_FILE_KEY)
+        unknown = sorted(set(raw) - set(valid))
+        if unknown:
+            raise ConfigError(
+                f"{where} key {unknown[0]!r} is invalid for {algorithm}: valid keys are {', '.join(sorted(valid))}"
+            )
+        for table in TABLES:
+            if not isinstance(raw.get(table, {}), dict):
+                raise ConfigError(f"{where} key {table!r} must be a table")
+        hyper_class = HYPERPARAMETERS[algorithm]
+        hyper = _typed(hyper_class, raw.get("hyperparameters", {}), f"{where} hyperparameters", required=True)
+        policy_raw = raw.get("policy", {})
+        allowed = PolicyNetwork.KEYS[algorithm]
+        bad = sorted(set(policy_raw) - set(allowed))
+        if bad:
+            raise ConfigError(
+                f"{where} key policy.{bad[0]} is invalid for {algorithm}: valid keys are {', '.join(allowed)}"
+            )
+        top = {k: raw[k] for k in TOP_KEYS[algorithm] if k in raw and k != "algorithm"}
+        top.setdefault("reward", algorithm)
+        top.setdefault("action_mode", paper_action_mode(algorithm))
+        return cls(
+            algorithm=algorithm,
+            hyperparameters=hyper,
+            policy=PolicyNetwork(**policy_raw),
+            reward_scales=dict(raw.get("reward_scales", {})),
+            env=dict(raw.get("env", {})),
+            preset_file=raw.get(PRESET_FILE_KEY, "paper"),
+            **top,
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """The serialised form, in the preset files' layout (what ``from_dict`` reads back)."""
+        out: dict[str, Any] = {k: getattr(self, k) for k in TOP_KEYS[self.algorithm]}
+        out["map_channels"] = list(self.map_channels)
+        out["hyperparameters"] = {f.name: getattr(self.hyperparameters, f.name) for f in fields(self.hyperparameters)}
+        out["policy"] = {k: getattr(self.policy, k) for k in PolicyNetwork.KEYS[self.algorithm]}
+        out["policy"]["net_arch"] = list(self.policy.net_arch)
+        out["reward_scales"] = dict(self.reward_scales)
+        out["env"] = dict(self.env)
+        out[PRESET_FILE_KEY] = self.preset_file
+        return copy.deepcopy(out)
+
+    def with_changes(self, changes: dict[str, Any], where: str = "override") -> "AgentPreset":
+        """A copy with ``changes`` (nested tables, the preset files' layout) applied; unknown keys raise."""
+        if not changes:
+            return self
+        return AgentPreset.from_dict(merge_tables(self.to_dict(), changes, where), where)
+
+    # -- the env ----------------------------------------------------------------------------------------
+    def reward_config(self) -> RewardConfig:
+        """The Table I reward with ``reward_scales`` applied."""
+        valid = [f.name for f in fields(RewardConfig)]
+        unknown = sorted(set(self.reward_scales) - set(valid))
+        if unknown:
+            raise ConfigError(f"reward_scales.{unknown[0]} is invalid: valid reward scales are {', '.join(valid)}")
+        return replace(RewardConfig.table_i(self.reward), **self.reward_scales)
+
+    def env_config(self, permutation: str, **changes: Any) -> EnvConfig:
+        """The EnvConfig this agent flies in ``permutation``; ``changes`` set other EnvConfig fields
+        (``max_episode_steps`` ...), never the ones the agent was trained with (``ENV_FIXED``)."""
+        fixed = sorted(set(changes) & set(ENV_FIXED))
+        if fixed:
+            raise ConfigError(
+                f"{fixed[0]}=... is invalid here: an agent flies the {fixed[0]} it was trained with "
+                f"(its preset); change other EnvConfig fields only"
+            )
+        return permutation_config(
+            permutation,
+            reward=self.reward_config(),
+            action_mode=self.action_mode,
+            map=MapConfig(channels=self.map_channels),
+            **{**self.env, **changes},
+        )
+
+    def make_env(self, permutation: str, **changes: Any) -> gym.Env:
+        """The agent's env of ``permutation`` (a mixture ``perm2+perm6`` too) under its ``TimeLimit``."""
+        from uav_mujoco.env.nav_env import env_of_config
+
+        if is_mixture(permutation):
+            from uav_mujoco.env.config import PERMUTATIONS
+
+            names = mixture_parts(permutation, tuple(PERMUTATIONS))
+            return MixedPermutationEnv([self.make_env(n, **changes) for n in names], names)
+        return env_of_config(self.env_config(permutation, **changes))
+
+    @property
+    def occupancy_channel(self) -> int:
+        """Index of the 'occupancy' channel in the map (where an option that reads it is on)."""
+        return self.map_channels.index("occupancy")
+
+    # -- checks of options that span several settings ---------------------------------------------------
+    def _check_env(self) -> None:
+        fixed = sorted(set(self.env) & set(ENV_FIXED))
+        if fixed:
+            raise ConfigError(
+                f"env.{fixed[0]} is invalid in a preset: it is set by the preset's own keys "
+                f"(permutation, map_channels, reward, action_mode)"
+            )
+        unknown = sorted(set(self.env) - set(EnvConfig.__dataclass_fields__))
+        if unknown:
+            raise ConfigError(
+                f"env.{unknown[0]} is invalid: valid EnvConfig fields are "
+                f"{', '.join(sorted(set(EnvConfig.__dataclass_fields__) - set(ENV_FIXED)))}"
+            )
+        EnvConfig(action_mode=self.action_mode, **self.env)  # the config's own checks name the field
+
+    def _check_collision_replay(self) -> None:
+        share = self.collision_replay
+        if isinstance(share, bool) or not isinstance(share, (int, float)) or not 0.0 <= share < 1.0:
+            raise ConfigError(f"collision_replay={share!r} is invalid: must be a number in [0, 1) (0: off)")
+        if share == 0.0:
+            return
+        if self.algorithm == "ppo":
+            raise ConfigError("collision_replay is invalid for ppo: it has no replay buffer (dqn, ddpg only)")
+        self._require_known_voxels(f"collision_replay={share}", discrete=True)
+        if self.vec_normalize:
+            raise ConfigError(f"collision_replay={share} is invalid with vec_normalize = true (rewards are raw)")
+
+    def _check_occupancy_penalty(self) -> None:
+        scale = getattr(self.hyperparameters, "occupancy_penalty", 0.0)
+        if scale == 0.0:
+            return
+        self._require_known_voxels(f"hyperparameters.occupancy_penalty={scale}", discrete=False)
+        if self.policy.share_extractor:
+            raise ConfigError(
+                f"hyperparameters.occupancy_penalty={scale} is invalid with policy.share_extractor = true "
+                "(that actor loss does not read the penalised critic); set one of them off"
+            )
+
+    def _require_known_voxels(self, option: str, discrete: bool) -> None:
+        """An option that reads a move's target voxel from the map needs the occupancy channel and moves
+        that end in known voxels (waypoints from the voxel centre, or discrete moves where ``discrete``)."""
+        if "occupancy" not in self.map_channels:
+            raise ConfigError(f"{option} needs the 'occupancy' map channel; map_channels={list(self.map_channels)}")
+        mode, origin = self.action_mode, self.env.get("waypoint_origin", "position")
+        if (discrete and mode == "discrete") or (mode == WAYPOINT and origin == "voxel"):
+            return
+        modes = "'discrete', or 'waypoint'" if discrete else "'waypoint'"
+        raise ConfigError(
+            f"{option} needs moves to known voxels: action_mode {modes} with env.waypoint_origin='voxel' "
+            f"(got action_mode={mode!r}, waypoint_origin={origin!r})"
+        )
+
+
+def _typed(cls: type, raw: dict[str, Any], where: str, required: bool) -> Any:
+    """``cls(**raw)`` with a ConfigError naming the unknown or missing keys."""
+    names = [f.name for f in fields(cls)]
+    unknown = sorted(set(raw) - set(names))
+    if unknown:
+        raise ConfigError(f"{where} key {unknown[0]!r} is invalid: valid keys are {', '.join(sorted(names))}")
+    try:
+        return cls(**raw)
+    except TypeError as error:  # a required field missing
+        raise ConfigError(f"{where} is incomplete ({error}): valid keys are {', '.join(sorted(names))}") from None
+
+
+def merge_tables(base: dict[str, Any], changes: dict[str, Any], where: str) -> dict[str, Any]:
+    """A copy of the serialised ``base`` with the nested ``changes`` applied; a key ``base`` lacks raises,
+    listing the valid ones (``reward_scales`` and ``env`` take new keys: ``from_dict`` checks them)."""
+    out = copy.deepcopy(base)
+    for key, value in changes.items():
+        if key not in out and key not in ("variant", PRESET_FILE_KEY):
+            raise ConfigError(f"{where} key {key!r} is invalid: valid keys are {', '.join(sorted(out))}")
+        if key in ("reward_scales", "env"):
+            if not isinstance(value, dict):
+                kind = "EnvConfig" if key == "env" else "RewardConfig"
+                raise ConfigError(f"{where} key {key!r} must be a table of {kind} fields")
+            out[key] = {**out[key], **value}
+        elif isinstance(out.get(key), dict):
+            if not isinstance(value, dict):
+                raise ConfigError(f"{where} key {key!r} must be a table of {', '.join(sorted(out[key]))}")
+            out[key] = merge_tables(out[key], value, f"{where} {key}")
+        else:
+            out[key] = value
+    return out
+
+
+__all__ = ["ALGORITHMS", "AgentPreset", "PRESET_FILES", "PolicyNetwork", "merge_tables"]
