@@ -25,11 +25,17 @@ import os
 import shlex
 import sys
 import tomllib
+from dataclasses import dataclass
 from pathlib import Path
 
-from uav_mujoco.cli_help import HelpFormatter
+from uav_mujoco.agents.preset import ALGORITHMS, PRESET_FILES
+from uav_mujoco.cli_help import HelpFormatter, add_flags, flag, flag_options, parsed
+from uav_mujoco.env.config import PERMUTATIONS
+from uav_mujoco.env.sensor import MAP_CHANNELS
 from uav_mujoco.training.allocator import tune_malloc
 from uav_mujoco.training.threads import parse_threads
+
+PERMUTATION_NAMES = tuple(PERMUTATIONS)
 
 MAIN_JOB_STEPS = "ppo=60000,dqn=12000,ddpg=12000"
 """The main job's stage budgets: PPO needs about 55k permutation-1 steps to reach 0.9 success, DQN and DDPG
@@ -38,7 +44,6 @@ reach their levels in 12k."""
 
 def parse_steps(text: str) -> tuple[int, dict[str, int]]:
     """``--steps-per-stage``: 'N' for every algorithm, or 'ppo=N,dqn=M,...' (unnamed ones: the largest)."""
-    from uav_mujoco.agents.preset import ALGORITHMS
 
     def count(raw: str) -> int:
         try:
@@ -64,149 +69,144 @@ def parse_steps(text: str) -> tuple[int, dict[str, int]]:
     return max(per.values()), per
 
 
-def parser() -> argparse.ArgumentParser:
-    from uav_mujoco.agents.preset import ALGORITHMS
-    from uav_mujoco.env.config import PERMUTATIONS
-    from uav_mujoco.env.sensor import MAP_CHANNELS
+@dataclass(frozen=True)
+class CurriculumFlags:
+    """The script's flags, each declared once: its default is the main job's. ``run_field``: the RunConfig
+    field it sets ("presets": it changes the agent presets), checked against a stored run by --resume;
+    ``resumable``: allowed with --resume; ``recipe``: allowed with --recipe."""
 
-    p = argparse.ArgumentParser(prog="run_curriculum.py", description=__doc__, formatter_class=HelpFormatter)
-    p.add_argument("--algo", default="all", help=f"one of {', '.join(ALGORITHMS)}, a comma list, or 'all'")
-    p.add_argument(
-        "--stages",
-        default="perm1,perm2",
-        help=f"comma list of permutations in order ({', '.join(PERMUTATIONS)}); a stage may mix several, "
+    algo: str = flag("all", f"one of {', '.join(ALGORITHMS)}, a comma list, or 'all'", run_field="algorithms")
+    stages: str = flag(
+        "perm1,perm2",
+        f"comma list of permutations in order ({', '.join(PERMUTATION_NAMES)}); a stage may mix several, "
         "'perm2+perm6': every episode then draws one of them",
+        run_field="stages",
     )
-    p.add_argument(
-        "--steps-per-stage",
-        default=MAIN_JOB_STEPS,
-        help="env steps per stage: one integer for every algorithm, or ALGO=N pairs",
+    steps_per_stage: str = flag(
+        MAIN_JOB_STEPS,
+        "env steps per stage: one integer for every algorithm, or ALGO=N pairs",
+        run_field="steps_per_stage",
     )
-    p.add_argument(
-        "--advance-threshold",
-        type=float,
-        default=0.9,
-        help="leave a stage once evaluation success reaches this rate (0-1); 0 or less: spend every budget",
+    advance_threshold: float = flag(
+        0.9,
+        "leave a stage once evaluation success reaches this rate (0-1); 0 or less: spend every budget",
+        run_field="advance_threshold",
     )
-    p.add_argument("--start-stage", type=int, default=1, help="1-based stage to start from, from new weights")
-    p.add_argument(
-        "--init-from",
-        default=None,
+    start_stage: int = flag(1, "1-based stage to start from, from new weights", run_field="start_stage")
+    init_from: str | None = flag(
+        None,
+        "start the first stage from this saved model (a .zip or a policy folder such as results/policies/dqn) "
+        "instead of new weights; train with its env settings (its policy.json)",
         metavar="MODEL",
-        help="start the first stage from this saved model (a .zip or a policy folder such as "
-        "results/policies/dqn) instead of new weights; train with its env settings (its policy.json)",
+        run_field="init_from",
     )
-    p.add_argument("--freeze-extractor", action="store_true", help="freeze the Conv3d extractor after stage 1")
-    p.add_argument("--seed", type=int, default=0, help="the run's seed (training range: 0 to 99,999)")
-    p.add_argument("--n-envs", type=int, default=None, help="parallel envs (default: the preset's)")
-    p.add_argument(
-        "--vec", choices=("dummy", "subproc"), default="dummy", help="DummyVecEnv or SubprocVecEnv for the envs"
+    freeze_extractor: bool = flag(False, "freeze the Conv3d extractor after stage 1", run_field="freeze_extractor")
+    seed: int = flag(0, "the run's seed (training range: 0 to 99,999)", run_field="seed")
+    n_envs: int | None = flag(None, "parallel envs (default: the preset's)", run_field="n_envs")
+    vec: str = flag("dummy", "DummyVecEnv or SubprocVecEnv for the envs", choices=("dummy", "subproc"), run_field="vec")
+    eval_freq: int = flag(4_000, "env steps between evaluations", run_field="eval_freq")
+    eval_episodes: int = flag(20, "episodes per evaluation (validation seeds 1,000,000 + i)", run_field="eval_episodes")
+    preset: str = flag(
+        "tuned",
+        "preset files: 'paper' (Table II exactly) or 'tuned' (each uav_mujoco/agents/presets/<algo>_tuned.toml "
+        "lists its changes)",
+        choices=PRESET_FILES,
+        run_field="presets",
     )
-    p.add_argument("--eval-freq", type=int, default=4_000, help="env steps between evaluations")
-    p.add_argument(
-        "--eval-episodes", type=int, default=20, help="episodes per evaluation (validation seeds 1,000,000 + i)"
+    map_channels: str = flag(
+        "occupancy,visited",
+        f"comma list of map channels for every algorithm ({', '.join(MAP_CHANNELS)}); 'occupancy' alone is the "
+        "paper's map",
+        run_field="presets",
     )
-    p.add_argument(
-        "--preset",
-        choices=("paper", "tuned"),
-        default="tuned",
-        help="preset files: 'paper' (Table II exactly) or 'tuned' (each uav_mujoco/agents/presets/"
-        "<algo>_tuned.toml lists its changes)",
-    )
-    p.add_argument(
-        "--map-channels",
-        default="occupancy,visited",
-        help=f"comma list of map channels for every algorithm ({', '.join(MAP_CHANNELS)}); "
-        "'occupancy' alone is the paper's map",
-    )
-    p.add_argument(
-        "--set",
-        action="append",
-        default=[],
+    set: tuple[str, ...] = flag(
+        (),
+        "override a preset value, e.g. hyperparameters.gamma=0.99 or dqn.n_envs=2 (repeatable)",
         metavar="KEY=VALUE",
-        help="override a preset value, e.g. hyperparameters.gamma=0.99 or dqn.n_envs=2 (repeatable)",
+        run_field="presets",
     )
-    p.add_argument("--config", type=Path, help="TOML file of overrides ([ppo], [dqn], [ddpg] or top level)")
-    p.add_argument(
-        "--recipe",
-        type=Path,
-        default=None,
-        help="train every phase of a recipe file (training/recipes/*.toml) into one run folder; "
-        "the recipe sets everything the flags above would",
+    config: Path | None = flag(None, "TOML file of overrides ([ppo], [dqn], [ddpg] or top level)", run_field="presets")
+    recipe: Path | None = flag(
+        None,
+        "train every phase of a recipe file (training/recipes/*.toml) into one run folder; the recipe sets "
+        "everything the flags above would",
+        recipe=True,
     )
-    p.add_argument(
-        "--cap-steps",
-        type=int,
-        default=None,
+    cap_steps: int | None = flag(
+        None,
+        "with --recipe: every stage at most N steps, evaluations every N (a smoke test of the recipe)",
         metavar="N",
-        help="with --recipe: every stage at most N steps, evaluations every N (a smoke test of the recipe)",
+        recipe=True,
     )
-    p.add_argument("--run-dir", type=Path, default=None, help="the run folder (default: runs/<time>)")
-    p.add_argument("--resume", type=Path, default=None, help="continue the run (or recipe run) in this folder")
-    p.add_argument("--no-progress", action="store_true", help="no progress bars (lines only)")
-    p.add_argument("--no-video", action="store_true", help="no rollout video at the end of each stage")
-    p.add_argument(
-        "--no-compare",
-        action="store_true",
-        help="skip the closing table of the final models beside the committed policies and baselines",
+    run_dir: Path | None = flag(None, "the run folder (default: runs/<time>)", recipe=True)
+    resume: Path | None = flag(None, "continue the run (or recipe run) in this folder", recipe=True, resumable=True)
+    no_progress: bool = flag(False, "no progress bars (lines only)", recipe=True, resumable=True)
+    no_video: bool = flag(False, "no rollout video at the end of each stage", recipe=True, resumable=True)
+    no_compare: bool = flag(
+        False, "skip the closing table of the final models beside the committed policies and baselines", resumable=True
     )
-    p.add_argument(
-        "--torch-threads",
-        default="1",
-        help="torch CPU threads for the whole run, recorded in config.json: a count, or 'auto' (2, or 1 while "
-        "other processes keep a core busy, re-checked every 30 s): faster on a busy machine, but the thread "
-        "count then changes the floating-point results and a seed no longer fixes the run",
+    torch_threads: str = flag(
+        "1",
+        "torch CPU threads for the whole run, recorded in config.json: a count, or 'auto' (2, or 1 while other "
+        "processes keep a core busy, re-checked every 30 s): faster on a busy machine, but the thread count then "
+        "changes the floating-point results and a seed no longer fixes the run",
+        run_field="torch_threads",
     )
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="run_curriculum.py", description=__doc__, formatter_class=HelpFormatter)
+    add_flags(p, CurriculumFlags)
     return p
 
 
 def build_config(args: argparse.Namespace, p: argparse.ArgumentParser):
     from uav_mujoco.agents.overrides import deep_update, split_assignments
-    from uav_mujoco.agents.preset import ALGORITHMS
     from uav_mujoco.errors import ConfigError
     from uav_mujoco.training.run_config import RunConfig, resolve_presets
 
-    algorithms = ALGORITHMS if args.algo == "all" else tuple(a.strip() for a in args.algo.split(","))
+    flags = parsed(CurriculumFlags, args)
+    algorithms = ALGORITHMS if flags.algo == "all" else tuple(a.strip() for a in flags.algo.split(","))
     for a in algorithms:
         if a not in ALGORITHMS:
             p.error(f"--algo {a!r} is invalid: choose from {', '.join(ALGORITHMS)} or 'all'")
     changes_all: dict = {}
     changes_by_algo: dict[str, dict] = {a: {} for a in ALGORITHMS}
     try:
-        if args.config is not None:
-            if not args.config.exists():
-                p.error(f"--config {args.config} does not exist")
-            data = tomllib.loads(args.config.read_text())
+        if flags.config is not None:
+            if not flags.config.exists():
+                p.error(f"--config {flags.config} does not exist")
+            data = tomllib.loads(flags.config.read_text())
             for key, value in data.items():
                 (changes_by_algo[key].update(value) if key in ALGORITHMS else changes_all.update({key: value}))
-        set_all, set_by_algo = split_assignments(args.set)
+        set_all, set_by_algo = split_assignments(list(flags.set))
         deep_update(changes_all, set_all)
         for a in ALGORITHMS:
             deep_update(changes_by_algo[a], set_by_algo[a])
-        channels = [c.strip() for c in args.map_channels.split(",") if c.strip()]
+        channels = [c.strip() for c in flags.map_channels.split(",") if c.strip()]
         changes_all = {"map_channels": channels, **changes_all}
-        presets = resolve_presets(algorithms, changes_all, changes_by_algo, args.preset)
+        presets = resolve_presets(algorithms, changes_all, changes_by_algo, flags.preset)
         try:
-            steps, per_algorithm = parse_steps(args.steps_per_stage)
-            count = parse_threads(args.torch_threads)
+            steps, per_algorithm = parse_steps(flags.steps_per_stage)
+            count = parse_threads(flags.torch_threads)
         except (argparse.ArgumentTypeError, ValueError) as error:
             p.error(str(error))
         config = RunConfig(
             algorithms=tuple(algorithms),
-            stages=tuple(s.strip() for s in args.stages.split(",")),
+            stages=tuple(s.strip() for s in flags.stages.split(",")),
             steps_per_stage=steps,
             algorithm_steps={a: n for a, n in per_algorithm.items() if a in algorithms},
-            advance_threshold=args.advance_threshold if args.advance_threshold > 0 else None,
-            start_stage=args.start_stage,
-            freeze_extractor=args.freeze_extractor,
-            seed=args.seed,
-            n_envs=args.n_envs,
-            vec=args.vec,
-            eval_freq=args.eval_freq,
-            eval_episodes=args.eval_episodes,
+            advance_threshold=flags.advance_threshold if flags.advance_threshold > 0 else None,
+            start_stage=flags.start_stage,
+            freeze_extractor=flags.freeze_extractor,
+            seed=flags.seed,
+            n_envs=flags.n_envs,
+            vec=flags.vec,
+            eval_freq=flags.eval_freq,
+            eval_episodes=flags.eval_episodes,
             presets=presets,
-            record_video=not args.no_video,
-            init_from=args.init_from,
+            record_video=not flags.no_video,
+            init_from=flags.init_from,
             torch_threads="auto" if count is None else count,
         )
         config.check_init_from()  # reads the model file: here, where --init-from enters
@@ -215,27 +215,11 @@ def build_config(args: argparse.Namespace, p: argparse.ArgumentParser):
         p.error(str(error))
 
 
-RESUMABLE_FLAGS = ("--resume", "--no-progress", "--no-video", "--no-compare")
+FLAGS = flag_options(CurriculumFlags)
+RESUMABLE_FLAGS = tuple(name for name, options in FLAGS.items() if options.get("resumable"))
 """Flags that may be given with --resume; every other flag must match the stored run or is refused."""
-FIELD_OF_FLAG = {
-    "--algo": "algorithms",
-    "--stages": "stages",
-    "--steps-per-stage": "steps_per_stage",
-    "--torch-threads": "torch_threads",
-    "--advance-threshold": "advance_threshold",
-    "--start-stage": "start_stage",
-    "--init-from": "init_from",
-    "--freeze-extractor": "freeze_extractor",
-    "--seed": "seed",
-    "--n-envs": "n_envs",
-    "--vec": "vec",
-    "--eval-freq": "eval_freq",
-    "--eval-episodes": "eval_episodes",
-    "--preset": "presets",
-    "--set": "presets",
-    "--config": "presets",
-    "--map-channels": "presets",
-}
+RECIPE_FLAGS = tuple(name for name, options in FLAGS.items() if options.get("recipe"))
+"""Flags that may go with --recipe; the recipe sets everything else."""
 
 
 def given_flags(argv: list[str]) -> list[str]:
@@ -259,14 +243,14 @@ def resume_config(args: argparse.Namespace, argv: list[str], p: argparse.Argumen
     if others:
         wanted = build_config(args, p)
         conflicts = []
-        for flag in others:
-            field = FIELD_OF_FLAG.get(flag)
+        for flag_given in others:
+            field = FLAGS.get(flag_given, {}).get("run_field")
             if field is None:
-                conflicts.append(f"{flag} (not allowed with --resume)")
+                conflicts.append(f"{flag_given} (not allowed with --resume)")
             elif field != "presets" and getattr(wanted, field) != getattr(stored, field):
-                conflicts.append(f"{flag} (stored: {getattr(stored, field)!r})")
+                conflicts.append(f"{flag_given} (stored: {getattr(stored, field)!r})")
             elif field == "presets" and any(wanted.preset(a) != stored.preset(a) for a in stored.algorithms):
-                conflicts.append(f"{flag} (changes the stored presets; see {config_file})")
+                conflicts.append(f"{flag_given} (changes the stored presets; see {config_file})")
         if conflicts:
             p.error(
                 f"--resume {run_dir} continues the run as stored; these flags contradict it: "
@@ -315,8 +299,6 @@ def new_run_dir(requested: Path | None, p: argparse.ArgumentParser) -> Path:
 
 RECIPE_FILE = "recipe.toml"
 """What marks a recipe run folder (``uav_mujoco.training.recipe_run.RECIPE_FILE``)."""
-RECIPE_FLAGS = ("--recipe", "--cap-steps", "--run-dir", "--resume", "--no-progress", "--no-video")
-"""Flags that may go with --recipe; the recipe sets everything else."""
 
 
 def set_threads(value: int | str) -> None:
