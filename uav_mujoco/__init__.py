@@ -15,6 +15,7 @@ gl.prepare()
 
 import gymnasium as gym  # noqa: E402
 
+from uav_mujoco.agents.preset import AgentPreset  # noqa: E402
 from uav_mujoco.env.config import PERMUTATIONS, EnvConfig, Permutation, permutation_config  # noqa: E402
 from uav_mujoco.env.nav_env import UavNavEnv  # noqa: E402
 from uav_mujoco.env.rewards import REWARD_PRESETS, TABLE_I_REWARDS, RewardConfig  # noqa: E402
@@ -51,6 +52,7 @@ def load_policy(source):
 
 
 __all__ = [
+    "AgentPreset",
     "ENV_IDS",
     "PERMUTATIONS",
     "ConfigError",

@@ -54,7 +54,7 @@ def add_flags(parser: argparse.ArgumentParser, cls: type) -> None:
         if kind is bool:
             parser.add_argument(name, action="store_true", help=help_text)
         elif get_origin(kind) is tuple:
-            parser.add_argument(name, action="append", default=list(f.default), help=help_text, **options)
+            parser.add_argument(name, action="append", default=list(f.default), help=help_text, **options)  # type: ignore[arg-type]
         else:
             parser.add_argument(name, type=kind, default=f.default, help=help_text, **options)
 

@@ -30,7 +30,7 @@ import torch
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
-from uav_mujoco.agents.preset import DEFAULT_CONV2_PADDING
+from uav_mujoco.agents.hyperparameters import DEFAULT_CONV2_PADDING
 
 
 def _conv_out(n: int, kernel: int, stride: int, padding: int) -> int:

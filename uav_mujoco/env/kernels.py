@@ -2,7 +2,7 @@
 draw of a start-goal pair joined by an A* path at the target distance.
 
 They draw what ``spawn``'s Python reference draws, from the same generator state
-(``tests/test_kernels.py``); ``lattice.compiled.kernels`` switches.
+(``tests/lattice/test_kernels.py``); ``lattice.compiled.kernels`` switches.
 """
 
 from __future__ import annotations

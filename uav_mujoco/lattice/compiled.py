@@ -4,7 +4,7 @@ Each domain keeps its kernels beside the Python they speed up: ``lattice.kernels
 box growth, rasterisation), ``scene.kernels`` (layout placement, mover plans and motion, the tree
 refit), ``scene.layout_kernels`` (the layout generator) and ``env.kernels`` (spawn draws). They compute
 what the Python code computes, drawing the same random numbers, so results do not depend on whether
-numba is installed (``tests/test_kernels.py``). Without numba, or with the environment variable
+numba is installed (``tests/lattice/test_kernels.py``). Without numba, or with the environment variable
 ``UAV_MUJOCO_PURE_PYTHON=1``, ``kernels()`` returns None and every caller runs its Python reference.
 """
 

@@ -3,7 +3,7 @@ and rasterising primitives and spheres into voxel layers.
 
 They compute exactly what the pure-Python references beside their callers compute (``planning``,
 ``regions``, ``occupancy``, the sensor's mover layer), the same float operations in the same order
-(``tests/test_kernels.py`` and ``tests/test_planning.py`` compare them), so results do not depend on
+(``tests/lattice/test_kernels.py`` and ``tests/lattice/test_planning.py`` compare them), so results do not depend on
 whether numba is installed. numba compiles them at first use and caches the machine code next to this
 file (``cache=True``); ``lattice.compiled.kernels`` is the one switch between them and Python.
 """

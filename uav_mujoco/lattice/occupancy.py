@@ -10,7 +10,7 @@ geom type MuJoCo can ray-cast (primitives with ``mju_rayGeom``, meshes with ``mj
 non-convex mesh the span between the two hits is filled, which matches MuJoCo's convex-hull collision.
 
 For boxes, spheres and cylinders, the same vertical rays are intersected in numpy, vectorised over all
-lines of the geom (the slab and quadric tests ``mju_rayGeom`` performs; ``tests/test_occupancy.py``
+lines of the geom (the slab and quadric tests ``mju_rayGeom`` performs; ``tests/lattice/test_occupancy.py``
 checks the two paths agree); every other geom type goes through MuJoCo's ray functions one line at a time.
 """
 
@@ -281,7 +281,7 @@ def rasterise(
     """Boolean occupancy (grid.shape) of the given geoms at their current poses.
 
     Boxes and cylinders go through the compiled kernel ``lattice.kernels.raster_primitives`` where numba is
-    installed (the same line rule and operations; ``tests/test_kernels.py`` compares them), the rest
+    installed (the same line rule and operations; ``tests/lattice/test_kernels.py`` compares them), the rest
     through :func:`voxelise`."""
     occupied = np.zeros(grid.shape, dtype=bool)
     ids = np.asarray(geom_ids, dtype=int).reshape(-1)

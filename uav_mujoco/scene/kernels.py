@@ -2,7 +2,7 @@
 world body's bounding-volume tree when a reused model is re-posed.
 
 Each computes what the Python reference in ``layout``, ``movers``, ``build`` or ``reuse`` computes,
-drawing the same random numbers (``tests/test_kernels.py``); ``lattice.compiled.kernels`` switches.
+drawing the same random numbers (``tests/lattice/test_kernels.py``); ``lattice.compiled.kernels`` switches.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 It draws from the caller's ``numpy.random.Generator`` (numba's Generator draws what NumPy's draws, from
 the same state) in the order the Python generator does and performs the same float operations, so a
-seed gives the same layout either way (``tests/test_layout.py`` compares them). Parts come back as rows
+seed gives the same layout either way (``tests/lattice/test_kernels.py`` compares them). Parts come back as rows
 ``[kind, x, y, z, size0, size1, size2, yaw]``; ``layout`` names them.
 """
 

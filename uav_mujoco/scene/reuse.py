@@ -15,7 +15,7 @@ writes each layout's poses and sizes into the model:
   union of its children (the compiler's boxes, recomputed; the tree's shape stays, so culling is a little
   looser but never misses a geom).
 
-``tests/test_scene_reuse.py`` checks these fields against a model compiled for the same layout and that
+``tests/scene/test_scene_reuse.py`` checks these fields against a model compiled for the same layout and that
 contacts follow re-posed obstacles (probe bodies collide at the new places, not at the old ones).
 The spec is brought to the current layout only when it is read (export, pickling).
 """

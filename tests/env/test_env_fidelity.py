@@ -17,7 +17,7 @@ from uav_mujoco.env.actions import DIRECTIONS, HOVER
 from uav_mujoco.env.moves import MoveTrajectory
 from uav_mujoco.env.rewards import TABLE_I_REWARDS
 
-ASSETS = Path(__file__).resolve().parent.parent / "assets"
+ASSETS = Path(__file__).resolve().parents[2] / "assets"
 
 
 def _free(env, index) -> bool:

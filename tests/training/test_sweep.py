@@ -18,7 +18,7 @@ from uav_mujoco.errors import ConfigError
 from uav_mujoco.training.sweep_config import SweepConfig, load_sweep, sweep_from_dict
 from uav_mujoco.training.sweep_report import bootstrap_ci, iqm
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SWEEP = ROOT / "training" / "sweep.py"
 TINY = ROOT / "sweeps" / "tiny.toml"
 

@@ -14,7 +14,7 @@ from uav_mujoco.env.policies import AStarFollower
 from uav_mujoco.render.recording import Overlays, RolloutRenderer
 from uav_mujoco.render.videos import contact_sheet, play_episode, write_video
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _project(model, data, camera: str, point, width: int, height: int):

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from test_agents import TINY  # the small DQN settings every short training test uses
+from tiny import TINY  # the small DQN settings every short training test uses
 
 from uav_mujoco.agents.evaluation import evaluate
 from uav_mujoco.agents.factory import ALGORITHM_CLASSES
@@ -23,7 +23,7 @@ from uav_mujoco.env.nav_env import make_env
 from uav_mujoco.errors import ConfigError
 from uav_mujoco.training.run_config import RunConfig
 
-SCRIPT = Path(__file__).resolve().parents[1] / "training" / "run_curriculum.py"
+SCRIPT = Path(__file__).resolve().parents[2] / "training" / "run_curriculum.py"
 
 
 def _same_obs(a: dict, b: dict) -> bool:

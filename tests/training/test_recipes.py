@@ -19,7 +19,7 @@ from uav_mujoco.errors import ConfigError  # noqa: E402
 from uav_mujoco.training.recipe import load_recipe, parse_recipe  # noqa: E402
 from uav_mujoco.training.run_config import RunConfig  # noqa: E402
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "training" / "run_curriculum.py"
 RECIPES = ROOT / "training" / "recipes"
 COMMITTED = ("ppo", "dqn", "ddpg")

@@ -22,7 +22,7 @@ from uav_mujoco.training.curriculum import AlgorithmRun  # noqa: E402
 from uav_mujoco.training.run_config import RunConfig, resolve_presets  # noqa: E402
 from uav_mujoco.training.run_state import RunFolderError  # noqa: E402
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "training" / "run_curriculum.py"
 TINY_DQN = {"hyperparameters": {"learning_starts": 50, "batch_size": 16, "buffer_size": 2000}}
 

@@ -17,7 +17,7 @@ from uav_mujoco.agents.preset import AgentPreset
 from uav_mujoco.env.baselines import make_baseline
 from uav_mujoco.env.nav_env import make_env
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 _spec = importlib.util.spec_from_file_location("evaluate_cli", ROOT / "training" / "evaluate.py")
 evaluate_cli = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(evaluate_cli)
