@@ -12,7 +12,6 @@ from __future__ import annotations
 import os
 import re
 import subprocess
-import sys
 from pathlib import Path
 
 from mkdocs.structure.files import File
@@ -36,9 +35,9 @@ def on_files(files, config):
 
 def help_text(script: str) -> str:
     env = dict(os.environ, COLUMNS="100", PYTHONPATH=str(ROOT))
-    argv = [sys.executable, "-m", script[:-3].replace("/", ".")] if script.startswith("uav_mujoco/") else [
-        sys.executable, str(ROOT / script)]
-    out = subprocess.run(argv + ["--help"], capture_output=True, text=True, env=env, cwd=ROOT, check=False)
+    from uav_mujoco.cli_help import script_command
+
+    out = subprocess.run(script_command(script, ROOT) + ["--help"], capture_output=True, text=True, env=env, cwd=ROOT, check=False)
     if out.returncode != 0:
         raise RuntimeError(f"{script} --help exited {out.returncode}: {out.stderr.strip()[-500:]}")
     return out.stdout.rstrip()

@@ -104,9 +104,11 @@ def test_every_flag_has_help_that_shows_its_default(script):
 
 @pytest.mark.parametrize("script", SCRIPTS)
 def test_help_prints_help_and_exits(script):
-    argv = [sys.executable, "-m", script[:-3].replace("/", ".")] if script.startswith("uav_mujoco/") else [
-        sys.executable, str(ROOT / script)]  # fmt: skip
-    out = subprocess.run([*argv, "--help"], capture_output=True, text=True, timeout=120, cwd=ROOT, check=False)
+    from uav_mujoco.cli_help import script_command
+
+    out = subprocess.run(
+        [*script_command(script, ROOT), "--help"], capture_output=True, text=True, timeout=120, cwd=ROOT, check=False
+    )
     assert out.returncode == 0 and out.stdout.startswith("usage:"), out.stdout[:300] + out.stderr[-1000:]
 
 

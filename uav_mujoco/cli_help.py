@@ -9,7 +9,9 @@ type, default and help are written once, in that field.
 from __future__ import annotations
 
 import argparse
+import sys
 from dataclasses import field, fields
+from pathlib import Path
 from types import UnionType
 from typing import Any, Union, get_args, get_origin, get_type_hints
 
@@ -63,3 +65,11 @@ def parsed(cls: type, namespace: argparse.Namespace) -> Any:
     """The ``cls`` instance of parsed arguments (repeated flags as tuples)."""
     values = {f.name: getattr(namespace, f.name) for f in fields(cls)}
     return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
+
+
+def script_command(script: str, root: str | Path) -> list[str]:
+    """How to run a repository script given by its path under ``root`` (``training/evaluate.py``), or a
+    package module by its file (``uav_mujoco/export.py`` runs as ``python -m uav_mujoco.export``)."""
+    if script.startswith("uav_mujoco/"):
+        return [sys.executable, "-m", script[:-3].replace("/", ".")]
+    return [sys.executable, str(Path(root) / script)]

@@ -258,7 +258,7 @@ def test_step_before_reset_raises():
         (dict(goal_epsilon=-1), r"EnvConfig\.goal_epsilon=-1 is invalid"),
         (dict(control_period=0.15), r"EnvConfig\.control_period=0.15 is invalid: must be a whole multiple"),
         (dict(max_episode_steps=0), r"EnvConfig\.max_episode_steps=0 is invalid"),
-        (dict(reward="sac"), r"RewardConfig\.preset='sac' is invalid: must be one of 'dqn', 'ddpg', 'ppo'"),
+        (dict(reward="sac"), r"RewardConfig\.reward='sac' is invalid: must be one of 'dqn', 'ddpg', 'ppo'"),
         (dict(render_camera="top"), r"EnvConfig\.render_camera='top' is invalid"),
         (dict(permutation="perm9"), r"permutation\.name='perm9' is invalid"),
         (dict(spawn_clearance=float("nan")), r"EnvConfig\.spawn_clearance=nan is invalid"),
@@ -316,7 +316,9 @@ def test_100k_step_random_soak_has_no_nan_and_no_warning():
 def test_unknown_override_on_a_config_is_refused():
     from uav_mujoco import EnvConfig
 
-    with pytest.raises(ConfigError, match=r"UavNavEnv overrides \['warp'\] are invalid: valid EnvConfig fields"):
+    with pytest.raises(
+        ConfigError, match=r"UavNavEnv.overrides=\['warp'\] is invalid: unknown EnvConfig fields; valid are"
+    ):
         UavNavEnv(EnvConfig(), warp=1)
 
 
