@@ -2,13 +2,16 @@
 
     python training/evaluate.py --model dqn --baselines greedy,astar --permutations perm2,perm6 --episodes 100
     python training/evaluate.py --model ppo --model dqn --model ddpg --split test --episodes 300 --permutations all
+    python training/evaluate.py --model dqn --baselines greedy --permutations perm6 --episodes 100 --failures
 
 Deterministic actions; episode i is seed start + i, the same for every policy, so the rows compare the
 same episodes. --split validation (the default, seeds 5,000,000 + i) is for every comparison used to
 choose settings, checkpoints or policies; --split test (50,000,000 + i) only to report the committed
 policies (uav_mujoco/agents/seeds.py); --seed-start N for anything else. Success with its 95 % Wilson
 interval, static and dynamic collision rate, timeout rate, mean flown path length, SPL (failures count 0)
-and mean steps per episode.
+and mean steps per episode; with --failures, how many episodes failed in each class of
+uav_mujoco/env/failures.py (static hits into mapped voxels, grazing or unmapped; mover hits by the mover
+or the UAV approaching; timeouts stuck or looping).
 """
 
 from __future__ import annotations
@@ -95,6 +98,12 @@ def parser() -> argparse.ArgumentParser:
         default="discrete",
         help="action mode for the baselines (models use their own)",
     )
+    p.add_argument(
+        "--failures",
+        action="store_true",
+        help="classify every failed episode (uav_mujoco/env/failures.py) and add a column per class: episodes "
+        "of that class",
+    )
     p.add_argument("--out", type=Path, help="write OUT.json and OUT.csv (None: print only)")
     return p
 
@@ -158,13 +167,18 @@ def policies(args):
 
 def run(args) -> list[dict]:
     from uav_mujoco.agents.evaluation import evaluate, wilson_interval
+    from uav_mujoco.env.failures import FailureRecorder, count_failures
 
     rows = []
     for name, factory in policies(args):
         for permutation in args.permutations:
             env, policy, on_start = factory(permutation)
-            result = evaluate(policy, env, args.episodes, args.seed_start, on_start)
+            infos: list[dict] = []
+            if args.failures:
+                env = FailureRecorder(env)
+            result = evaluate(policy, env, args.episodes, args.seed_start, on_start, infos)
             env.close()
+            failures = count_failures(infos) if args.failures else {}
             low, high = wilson_interval(round(result.success_rate * result.episodes), result.episodes)
             row = {
                 "policy": name,
@@ -173,11 +187,12 @@ def run(args) -> list[dict]:
                 **result.as_dict(),
                 "success_ci95_low": low,
                 "success_ci95_high": high,
+                **failures,
             }
             rows.append(row)
             print(
                 f"  {name:<16} {permutation:<8} success {row['success_rate']:.2f} [{low:.2f}, {high:.2f}]  "
-                f"SPL {row['spl']:.2f}",
+                f"SPL {row['spl']:.2f}" + "".join(f"  {k} {v}" for k, v in failures.items() if v),
                 flush=True,
             )
     return rows

@@ -46,11 +46,15 @@ def evaluate(
     episodes: int,
     seed_base: int = EVAL_SEED_BASE,
     on_episode_start: Callable[[], None] | None = None,
+    infos: list[dict] | None = None,
 ) -> EvalResult:
-    """Run ``episodes`` episodes of ``policy(obs) -> action`` on ``env`` (a TimeLimit-wrapped UavNavEnv)."""
+    """Run ``episodes`` episodes of ``policy(obs) -> action`` on ``env`` (a TimeLimit-wrapped UavNavEnv);
+    each episode's last info is appended to ``infos`` where given."""
     outcomes, flown, optimal, returns, steps = [], [], [], [], []
     for i in range(episodes):
         info, total = fly_episode(env, policy, seed_base + i, on_episode_start)
+        if infos is not None:
+            infos.append(info)
         outcomes.append(outcome(info))
         steps.append(info["steps"])
         flown.append(info["path_length"])
