@@ -104,6 +104,12 @@ def parser() -> argparse.ArgumentParser:
         help="classify every failed episode (uav_mujoco/env/failures.py) and add a column per class: episodes "
         "of that class",
     )
+    p.add_argument(
+        "--shield",
+        action="store_true",
+        help="also fly every model with the safety shield (uav_mujoco/agents/shield.py): a second row per model "
+        "and scene, named MODEL+shield",
+    )
     p.add_argument("--out", type=Path, help="write OUT.json and OUT.csv (None: print only)")
     return p
 
@@ -154,6 +160,15 @@ def policies(args):
 
         # a policy folder by its name, a zip by its folder and stem (runs hold many best_model.zip)
         out.append((trained.name, factory))
+        if args.shield:
+
+            def shielded_factory(permutation, trained=trained):
+                from uav_mujoco.agents.shield import shielded
+
+                env = trained.make_env(permutation)
+                return env, shielded(trained, env), None
+
+            out.append((f"{trained.name}+shield", shielded_factory))
     for name in args.baselines:
 
         def factory(permutation, name=name):

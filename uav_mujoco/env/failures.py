@@ -49,7 +49,7 @@ class FailureRecorder(gym.Wrapper):
         self._voxels = [tuple(int(v) for v in nav.sensor.centre_index(nav.position))]
         return obs, info
 
-    def step(self, action):
+    def step(self, action) -> tuple[Any, Any, bool, bool, dict]:
         nav: Any = self.env.unwrapped
         start = nav.position
         first, occupancy, _ = nav.sensor.window(nav.data)  # the map before the step, the sensor untouched

@@ -14,6 +14,7 @@ from uav_mujoco.env.actions import ActionMode, action_space, make_action_mode
 from uav_mujoco.env.config import PERMUTATIONS, EnvConfig, algorithm_argument, env_overrides, permutation_config
 from uav_mujoco.env.mixture import MixedPermutationEnv, is_mixture, mixture_parts
 from uav_mujoco.env.sensor import VoxelSensor
+from uav_mujoco.env.shield import safe_moves
 from uav_mujoco.env.spawn import Episode, sample_episode
 from uav_mujoco.gl import fast_render_flags, make_renderer
 from uav_mujoco.lattice.planning import GridPlanner
@@ -218,6 +219,16 @@ class UavNavEnv(gym.Env):
         self._ended = success or collided
         reward, info = self._info(terms, success, collision)
         return self._observation(), reward, self._ended, False, info
+
+    def occupancy_window(self) -> np.ndarray:
+        """The occupancy layer of the map at the UAV's position now (static obstacles and movers), whatever
+        channels the observation holds; the sensor's state is left untouched."""
+        return self.sensor.window(self.data)[1]
+
+    def action_masks(self) -> np.ndarray:
+        """(27,) bool: the moves whose voxels the map shows free (``shield.safe_moves``; hover always), for
+        the discrete mode and snapped waypoints (the interface of sb3-contrib's maskable algorithms)."""
+        return safe_moves(self.occupancy_window())
 
     def _collision_kind(self) -> str:
         scene, data = self.scene, self.data

@@ -1,0 +1,78 @@
+"""The safety shield (``uav_mujoco.env.shield``, ``agents.shield``): masks from the map, the filters, flights."""
+
+import numpy as np
+
+from uav_mujoco import UavNavEnv
+from uav_mujoco.env.actions import DIRECTIONS, HOVER, direction_index
+from uav_mujoco.env.shield import filter_velocity, masked_argmax, nearest_safe_move, safe_moves
+
+
+def _window(*occupied):
+    occupancy = np.zeros((15, 15, 15), dtype=np.uint8)
+    for offset in occupied:
+        occupancy[tuple(np.array(offset) + 7)] = 1
+    return occupancy
+
+
+def test_a_move_is_refused_where_any_voxel_of_its_box_is_occupied():
+    face = safe_moves(_window((1, 0, 0)))
+    assert not face[DIRECTIONS[:, 0] == 1].any() and face[DIRECTIONS[:, 0] != 1].all()  # 9 refused
+    edge = safe_moves(_window((1, 1, 0)))
+    refused = {tuple(d) for d in DIRECTIONS[~edge].astype(int)}
+    assert refused == {(1, 1, -1), (1, 1, 0), (1, 1, 1)}  # the moves that pass beside or into the edge voxel
+    corner = safe_moves(_window((-1, 1, 1)))
+    assert {tuple(d) for d in DIRECTIONS[~corner].astype(int)} == {(-1, 1, 1)}
+    assert safe_moves(_window((0, 0, 0)))[HOVER]  # hover stays allowed
+
+
+def test_masked_choices_and_the_velocity_filter():
+    mask = safe_moves(_window((1, 0, 0)))
+    preferences = np.zeros(27)
+    preferences[direction_index((1, 0, 0))] = 5.0
+    preferences[direction_index((0, 1, 0))] = 1.0
+    assert masked_argmax(preferences, mask) == direction_index((0, 1, 0))
+    assert nearest_safe_move(np.array([1.0, 0.2, 0.0]), mask) == direction_index((0, 1, 0))
+    assert np.allclose(filter_velocity(np.array([0.8, -0.3, 0.1]), _window((1, 0, 0))), [0.0, -0.3, 0.1])
+    # an edge voxel blocks the diagonal: only the largest component is kept
+    assert np.allclose(filter_velocity(np.array([0.8, 0.5, 0.0]), _window((1, 1, 0))), [0.8, 0.0, 0.0])
+
+
+def test_a_shielded_flight_at_a_wall_stops_short_of_it():
+    env = UavNavEnv(permutation="perm2")
+    env.reset(seed=0)
+    wall = next(n for n, k in env.scene.elements.items() if k == "wall")
+    g = env.scene.model.geom(wall)
+    axis = int(np.argmin(g.size[:2]))
+    start = g.pos.copy()
+    start[2] = min(1.0, 2 * g.size[2] - 0.3)
+    start[axis] -= g.size[axis] + 1.0
+    env.place_uav(start)
+    direction = np.zeros(3, dtype=int)
+    direction[axis] = 1
+    preferences = np.zeros(27)
+    preferences[direction_index(direction)] = 1.0  # the policy wants into the wall, every step
+    preferences[HOVER] = 0.5  # and hovers where it cannot
+    for _ in range(20):
+        mask = env.action_masks()
+        assert mask.shape == (27,) and mask[HOVER]
+        _, _, terminated, _, info = env.step(masked_argmax(preferences, mask))
+        assert info["collision"] == "none"
+    assert not mask[direction_index(direction)]  # it ended in front of the wall, the move refused
+
+
+def test_evaluate_shield_adds_a_shielded_row_per_model(tmp_path):
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    out = tmp_path / "s"
+    args = ["--model", "dqn", "--permutations", "perm6", "--episodes", "10", "--shield", "--out", str(out)]
+    done = subprocess.run(
+        [sys.executable, str(root / "training" / "evaluate.py"), *args], capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    rows = {r["policy"]: r for r in json.loads(out.with_suffix(".json").read_text())["rows"]}
+    assert set(rows) == {"dqn", "dqn+shield"}
+    assert rows["dqn+shield"]["static_collision_rate"] == 0.0

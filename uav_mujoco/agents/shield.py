@@ -1,0 +1,47 @@
+"""The safety shield applied to a trained policy (``env.shield``): the policy's own preference, restricted
+to the moves the UAV's map shows free.
+
+- discrete mode (DQN, PPO): the arg-max of the Q-values (DQN) or the action logits (PPO) over the allowed
+  moves;
+- snapped waypoints (the committed DDPG): the allowed move nearest to the actor's action;
+- velocity commands and unsnapped waypoints: ``shield.filter_velocity`` on the actor's action.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+import numpy as np
+import torch as th
+
+from uav_mujoco.env.actions import CONTINUOUS, DIRECTIONS, DISCRETE
+from uav_mujoco.env.shield import filter_velocity, masked_argmax, nearest_safe_move
+
+
+def shielded(policy: Any, env) -> Callable[[dict], np.ndarray]:
+    """``obs -> action`` of ``policy`` (``pretrained.Policy``) in ``env`` (the env it flies) with the shield."""
+    nav = env.unwrapped
+    mode = nav.config.action_mode
+    model, vec_normalize = policy.loaded.model, policy.loaded.vec_normalize
+
+    def preferences(obs: dict) -> np.ndarray:
+        batch = {k: np.asarray(v)[None] for k, v in obs.items()}
+        if vec_normalize is not None:
+            batch = vec_normalize.normalize_obs(batch)
+        with th.no_grad():
+            tensor, _ = model.policy.obs_to_tensor(batch)
+            if policy.algorithm == "dqn":
+                values = model.q_net(tensor)
+            else:
+                values = model.policy.get_distribution(tensor).distribution.logits
+        return values[0].cpu().numpy()
+
+    def act(obs: dict) -> np.ndarray:
+        if mode == DISCRETE:
+            return np.asarray(masked_argmax(preferences(obs), nav.action_masks()))
+        action = np.asarray(policy.predict(obs), dtype=np.float32)
+        if mode != CONTINUOUS and nav.config.waypoint_snap:
+            return DIRECTIONS[nearest_safe_move(action.astype(np.float64), nav.action_masks())].astype(np.float32)
+        return filter_velocity(action, nav.occupancy_window()).astype(np.float32)
+
+    return act
