@@ -67,5 +67,6 @@ nav:
       - What the curriculum and the map channels buy: experiments/curriculum.md
       - How much a second seed changes: experiments/seeds.md
       - How the candidates compared on the validation seeds: experiments/validation.md
+      - Why the policies fail, and the shield: experiments/failures.md
   - API reference: api.md
   - Development: development.md

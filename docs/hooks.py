@@ -37,7 +37,8 @@ def help_text(script: str) -> str:
     env = dict(os.environ, COLUMNS="100", PYTHONPATH=str(ROOT))
     from uav_mujoco.cli_help import script_command
 
-    out = subprocess.run(script_command(script, ROOT) + ["--help"], capture_output=True, text=True, env=env, cwd=ROOT, check=False)
+    command = script_command(script, ROOT) + ["--help"]
+    out = subprocess.run(command, capture_output=True, text=True, env=env, cwd=ROOT, check=False)
     if out.returncode != 0:
         raise RuntimeError(f"{script} --help exited {out.returncode}: {out.stderr.strip()[-500:]}")
     return out.stdout.rstrip()
