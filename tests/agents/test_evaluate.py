@@ -198,3 +198,24 @@ def test_an_unreadable_model_is_a_clear_error(tmp_path, capsys):
     bad.write_bytes(b"not a zip")
     assert evaluate_cli.main(["--model", str(bad), "--permutations", "perm1", "--episodes", "1"]) == 2
     assert "not a readable SB3 model zip" in capsys.readouterr().err
+
+
+def test_a_policy_record_from_before_presets_were_saved_still_flies_its_env(tmp_path):
+    """Older policy.json files held only the env keys (reward, action_mode, map_channels, env)."""
+    import json
+    import shutil
+
+    from uav_mujoco.agents.loading import MODEL_FILE
+
+    committed = ROOT / "results" / "policies" / "ddpg"
+    folder = tmp_path / "old"
+    folder.mkdir()
+    shutil.copy(committed / MODEL_FILE, folder / MODEL_FILE)
+    preset = json.loads((committed / "policy.json").read_text())["preset"]
+    legacy = {"algorithm": "ddpg", "variant": "tuned", **{k: preset[k] for k in ("action_mode", "map_channels", "env")}}
+    (folder / "policy.json").write_text(json.dumps(legacy))
+    loaded = load_model(folder)
+    env = loaded.make_env("perm2")
+    assert env.observation_space == loaded.model.observation_space
+    assert env.unwrapped.config.action_mode == "waypoint" and env.unwrapped.config.waypoint_snap
+    env.close()
