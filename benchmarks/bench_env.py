@@ -31,23 +31,10 @@ from pathlib import Path
 import gymnasium as gym
 import mujoco
 import numpy as np
-from common import median_ms, report
+from common import median_ms, report, step_times
 
 import uav_mujoco
 from uav_mujoco.cli_help import HelpFormatter
-
-
-def step_times(env, steps: int) -> list[float]:
-    times = []
-    env.reset(seed=0)
-    for _ in range(steps):
-        action = env.action_space.sample()
-        t = time.perf_counter()
-        _, _, terminated, truncated, _ = env.step(action)
-        times.append(time.perf_counter() - t)
-        if terminated or truncated:
-            env.reset()
-    return times
 
 
 def random_rate(env: gym.Env, seconds: float) -> float:

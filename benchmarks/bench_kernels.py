@@ -18,6 +18,8 @@ import subprocess
 import sys
 import time
 
+from common import step_times
+
 from uav_mujoco.cli_help import HelpFormatter
 
 SCENES = ("perm1", "perm6", "complex")
@@ -40,15 +42,7 @@ def measure(resets: int, steps: int) -> dict[str, float]:
             times.append(time.perf_counter() - start)
         out[f"{name} reset"] = 1e3 * statistics.median(times)
         env.action_space.seed(0)
-        env.reset(seed=0)
-        times = []
-        for _ in range(steps):
-            action = env.action_space.sample()
-            start = time.perf_counter()
-            _, _, terminated, truncated, _ = env.step(action)
-            times.append(time.perf_counter() - start)
-            if terminated or truncated:
-                env.reset()
+        times = step_times(env, steps)
         out[f"{name} step"] = 1e3 * statistics.median(times)
         env.close()
     return out

@@ -31,3 +31,17 @@ def report(title: str, rows: dict[str, float], unit: str = "ms") -> None:
     for key, value in rows.items():
         print(f"{key:<{width}}  {value:10.3f} {unit}")
     print(json.dumps({"benchmark": title, "unit": unit, "results": {k: round(v, 4) for k, v in rows.items()}}))
+
+
+def step_times(env, steps: int) -> list[float]:
+    """Seconds of each of ``steps`` random-action steps from ``reset(seed=0)``, resetting where an episode ends."""
+    times = []
+    env.reset(seed=0)
+    for _ in range(steps):
+        action = env.action_space.sample()
+        t = time.perf_counter()
+        _, _, terminated, truncated, _ = env.step(action)
+        times.append(time.perf_counter() - t)
+        if terminated or truncated:
+            env.reset()
+    return times

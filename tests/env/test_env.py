@@ -4,6 +4,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
+from flights import STILL_MOVER, facing_a_mover, facing_a_wall
 from gymnasium.utils.env_checker import check_env as gym_check_env
 
 from uav_mujoco import ENV_IDS, PERMUTATIONS, UavNavEnv
@@ -157,16 +158,7 @@ def test_spawn_validity_over_1000_resets(name):
 def test_flight_into_a_wall_ends_with_a_static_collision():
     env = UavNavEnv(permutation="perm2")
     env.reset(seed=0)
-    wall = next(n for n, k in env.scene.elements.items() if k == "wall")
-    g = env.scene.model.geom(wall)
-    # fly along the wall's thin axis from 1 m in front of it
-    axis = int(np.argmin(g.size[:2]))
-    start = g.pos.copy()
-    start[2] = min(1.0, 2 * g.size[2] - 0.3)
-    start[axis] -= g.size[axis] + 1.0
-    env.place_uav(start)
-    direction = np.zeros(3, dtype=int)
-    direction[axis] = 1
+    direction = facing_a_wall(env)  # fly along the wall's thin axis from 1 m in front of it
     for _ in range(20):
         _, reward, terminated, _, info = env.step(direction_index(direction))
         if terminated:
@@ -176,14 +168,9 @@ def test_flight_into_a_wall_ends_with_a_static_collision():
 
 
 def test_flight_into_a_mover_ends_with_a_dynamic_collision():
-    env = UavNavEnv(permutation="perm3", scene=SceneConfig(kind="empty", n_movers=1, mover_speed_range=(1e-3, 1e-3)))
+    env = UavNavEnv(permutation="perm3", scene=SceneConfig(**STILL_MOVER))
     env.reset(seed=0)
-    mover = env.data.mocap_pos[env.scene.mover_mocap[0]].copy()
-    start = mover - np.array([1.2, 0, 0])
-    if start[0] < env.scene.grid.lo[0] + 0.5:
-        start = mover + np.array([1.2, 0, 0])
-    env.place_uav(start)
-    command = np.sign(mover - start) * (np.abs(mover - start) > 0.05)
+    command = facing_a_mover(env)
     for _ in range(20):
         _, _, terminated, _, info = env.step(direction_index(command))
         if terminated:

@@ -1,6 +1,7 @@
 """Failure classes (``uav_mujoco.env.failures``): each class from a flight built to end in it."""
 
 import numpy as np
+from flights import STILL_MOVER, facing_a_mover, facing_a_wall
 
 from uav_mujoco import SceneConfig, UavNavEnv
 from uav_mujoco.env.actions import HOVER, direction_index
@@ -19,16 +20,7 @@ def _wall_flight():
     """A UAV 1 m in front of a perm-2 wall, flying at it along the wall's thin axis."""
     env = FailureRecorder(UavNavEnv(permutation="perm2"))
     env.reset(seed=0)
-    nav = env.unwrapped
-    wall = next(n for n, k in nav.scene.elements.items() if k == "wall")
-    g = nav.scene.model.geom(wall)
-    axis = int(np.argmin(g.size[:2]))
-    start = g.pos.copy()
-    start[2] = min(1.0, 2 * g.size[2] - 0.3)
-    start[axis] -= g.size[axis] + 1.0
-    nav.place_uav(start)
-    direction = np.zeros(3, dtype=int)
-    direction[axis] = 1
+    direction = facing_a_wall(env)
     return env, direction_index(direction)
 
 
@@ -56,17 +48,9 @@ def test_a_hit_whose_voxels_the_map_did_not_show_is_unmapped_and_a_shown_contact
 
 
 def test_flying_into_a_still_mover_is_the_uavs_approach():
-    env = FailureRecorder(
-        UavNavEnv(permutation="perm3", scene=SceneConfig(kind="empty", n_movers=1, mover_speed_range=(1e-3, 1e-3)))
-    )
+    env = FailureRecorder(UavNavEnv(permutation="perm3", scene=SceneConfig(**STILL_MOVER)))
     env.reset(seed=0)
-    nav = env.unwrapped
-    mover = nav.data.mocap_pos[nav.scene.mover_mocap[0]].copy()
-    start = mover - np.array([1.2, 0, 0])
-    if start[0] < nav.scene.grid.lo[0] + 0.5:
-        start = mover + np.array([1.2, 0, 0])
-    nav.place_uav(start)
-    command = np.sign(mover - start) * (np.abs(mover - start) > 0.05)
+    command = facing_a_mover(env)
     info = _fly(env, direction_index(command))
     assert info["collision"] == "dynamic" and info["failure"] == "uav_approaching"
 

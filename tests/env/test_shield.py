@@ -1,6 +1,7 @@
 """The safety shield (``uav_mujoco.env.shield``, ``agents.shield``): masks from the map, the filters, flights."""
 
 import numpy as np
+from flights import facing_a_wall
 
 from uav_mujoco import UavNavEnv
 from uav_mujoco.env.actions import DIRECTIONS, HOVER, direction_index
@@ -40,15 +41,7 @@ def test_masked_choices_and_the_velocity_filter():
 def test_a_shielded_flight_at_a_wall_stops_short_of_it():
     env = UavNavEnv(permutation="perm2")
     env.reset(seed=0)
-    wall = next(n for n, k in env.scene.elements.items() if k == "wall")
-    g = env.scene.model.geom(wall)
-    axis = int(np.argmin(g.size[:2]))
-    start = g.pos.copy()
-    start[2] = min(1.0, 2 * g.size[2] - 0.3)
-    start[axis] -= g.size[axis] + 1.0
-    env.place_uav(start)
-    direction = np.zeros(3, dtype=int)
-    direction[axis] = 1
+    direction = facing_a_wall(env)
     preferences = np.zeros(27)
     preferences[direction_index(direction)] = 1.0  # the policy wants into the wall, every step
     preferences[HOVER] = 0.5  # and hovers where it cannot
