@@ -37,7 +37,6 @@ from uav_mujoco.agents.hyperparameters import (
 )
 from uav_mujoco.env.actions import ALGORITHMS, WAYPOINT, check_action_mode, check_algorithm, paper_action_mode
 from uav_mujoco.env.config import EnvConfig, permutation_config
-from uav_mujoco.env.mixture import MixedPermutationEnv, is_mixture, mixture_parts
 from uav_mujoco.env.rewards import TABLE_I_REWARDS, RewardConfig
 from uav_mujoco.env.sensor import MAP_CHANNELS, MapConfig
 from uav_mujoco.errors import ConfigError
@@ -134,7 +133,6 @@ class AgentPreset:
         raw = dict(raw)
         if "variant" in raw:
             raw.setdefault(PRESET_FILE_KEY, raw.pop("variant"))
-            raw.pop("variant", None)
         algorithm = check_algorithm(str(raw.get("algorithm")), f"{where} algorithm")
         valid = (*TOP_KEYS[algorithm], *TABLES, PRESET_FILE_KEY)
         unknown = sorted(set(raw) - set(valid))
@@ -146,7 +144,7 @@ class AgentPreset:
             if not isinstance(raw.get(table, {}), dict):
                 raise ConfigError(f"{where} key {table!r} must be a table")
         hyper_class = HYPERPARAMETERS[algorithm]
-        hyper = _typed(hyper_class, raw.get("hyperparameters", {}), f"{where} hyperparameters", required=True)
+        hyper = _typed(hyper_class, raw.get("hyperparameters", {}), f"{where} hyperparameters")
         policy_raw = raw.get("policy", {})
         allowed = PolicyNetwork.KEYS[algorithm]
         bad = sorted(set(policy_raw) - set(allowed))
@@ -213,14 +211,9 @@ class AgentPreset:
 
     def make_env(self, permutation: str, **changes: Any) -> gym.Env:
         """The agent's env of ``permutation`` (a mixture ``perm2+perm6`` too) under its ``TimeLimit``."""
-        from uav_mujoco.env.nav_env import env_of_config
+        from uav_mujoco.env.nav_env import env_of_configs
 
-        if is_mixture(permutation):
-            from uav_mujoco.env.config import PERMUTATIONS
-
-            names = mixture_parts(permutation, tuple(PERMUTATIONS))
-            return MixedPermutationEnv([self.make_env(n, **changes) for n in names], names)
-        return env_of_config(self.env_config(permutation, **changes))
+        return env_of_configs(permutation, lambda name: self.env_config(name, **changes))
 
     @property
     def occupancy_channel(self) -> int:
@@ -281,7 +274,7 @@ class AgentPreset:
         )
 
 
-def _typed(cls: type, raw: dict[str, Any], where: str, required: bool) -> Any:
+def _typed(cls: type, raw: dict[str, Any], where: str) -> Any:
     """``cls(**raw)`` with a ConfigError naming the unknown or missing keys."""
     names = [f.name for f in fields(cls)]
     unknown = sorted(set(raw) - set(names))

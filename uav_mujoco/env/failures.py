@@ -89,18 +89,15 @@ def _occupied(occupancy: np.ndarray, first: np.ndarray, grid, point: np.ndarray)
     return bool(occupancy[tuple(local)])
 
 
-def _contact_points(nav: Any, kind: int | None) -> list[np.ndarray]:
-    """World points of the UAV's contacts (with geoms of ``kind``, any kind for None)."""
+def _uav_contacts(nav: Any) -> list[tuple[int, np.ndarray]]:
+    """(the other geom, the world contact point) of each contact the UAV is in now."""
     scene, data = nav.scene, nav.data
-    points = []
+    out = []
     for c in data.contact[: data.ncon]:
         geoms = (int(c.geom1), int(c.geom2))
-        if scene.uav_geom not in geoms:
-            continue
-        other = geoms[1] if geoms[0] == scene.uav_geom else geoms[0]
-        if kind is None or scene.geom_kind[other] == kind:
-            points.append(np.array(c.pos))
-    return points
+        if scene.uav_geom in geoms:
+            out.append((geoms[1] if geoms[0] == scene.uav_geom else geoms[0], np.array(c.pos)))
+    return out
 
 
 def static_class(nav: Any, occupancy: np.ndarray, first: np.ndarray, end: np.ndarray) -> str:
@@ -108,7 +105,7 @@ def static_class(nav: Any, occupancy: np.ndarray, first: np.ndarray, end: np.nda
     if _occupied(occupancy, first, grid, end):
         return "static_mapped"
     position = nav.position
-    for point in _contact_points(nav, None):
+    for _, point in _uav_contacts(nav):
         # a contact point lies on the obstacle's surface: step a quarter voxel past it, into the obstacle
         beyond = point + 0.25 * grid.voxel * (point - position) / max(np.linalg.norm(point - position), 1e-9)
         if _occupied(occupancy, first, grid, point) or _occupied(occupancy, first, grid, beyond):
@@ -120,11 +117,7 @@ def mover_class(nav: Any, start: np.ndarray, movers_before: np.ndarray | None) -
     """Which of the UAV and the mover it hit closed the gap between them more during the step."""
     scene, data, model = nav.scene, nav.data, nav.scene.model
     uav_move = nav.position - start
-    for c in data.contact[: data.ncon]:
-        geoms = (int(c.geom1), int(c.geom2))
-        if scene.uav_geom not in geoms:
-            continue
-        other = geoms[1] if geoms[0] == scene.uav_geom else geoms[0]
+    for other, _ in _uav_contacts(nav):
         mocap = int(model.body_mocapid[model.geom_bodyid[other]])
         if mocap < 0 or movers_before is None:
             continue

@@ -307,12 +307,15 @@ def make_env(permutation: str, algorithm: str | None = None, **overrides: Any) -
     ``overrides`` set any EnvConfig field (an explicit ``reward`` or ``action_mode`` wins). A mixture name,
     ``perm2+perm6``, gives a ``MixedPermutationEnv`` whose every episode draws one of its permutations."""
     algorithm = algorithm_argument(algorithm, overrides)
+    return env_of_configs(permutation, lambda name: permutation_config(name, algorithm, **overrides))
+
+
+def env_of_configs(permutation: str, config_of: Callable[[str], EnvConfig]) -> gym.Env:
+    """The env of ``permutation`` (a Table III name, or a mixture ``perm2+perm6``) whose every part is the
+    ``UavNavEnv`` of ``config_of(part)`` under its ``TimeLimit``: how ``make_env`` and an agent preset's
+    ``make_env`` build their envs."""
     if is_mixture(permutation):
         names = mixture_parts(permutation, tuple(PERMUTATIONS))
-        return MixedPermutationEnv([make_env(n, algorithm, **overrides) for n in names], names)
-    return env_of_config(permutation_config(permutation, algorithm, **overrides))
-
-
-def env_of_config(config: EnvConfig) -> gym.Env:
-    """``config``'s ``UavNavEnv`` under its ``TimeLimit``, as ``make_env`` builds it."""
+        return MixedPermutationEnv([env_of_configs(n, config_of) for n in names], names)
+    config = config_of(permutation)
     return gym.wrappers.TimeLimit(UavNavEnv(config), config.max_episode_steps)
