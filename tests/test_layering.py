@@ -1,5 +1,5 @@
-"""No module imports from a later layer (CONTRIBUTING.md, "Layout"): base < lattice < scene < env < render
-< agents < training < entry points. Every import statement counts, module level or inside a function."""
+"""No module imports from a later layer (CONTRIBUTING.md, "Layout"): base < lattice < scene < env < multi
+< render < agents < training < entry points. Every import statement counts, at module level or in a function."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import ast
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "uav_mujoco"
-LAYERS = ["base", "lattice", "scene", "env", "render", "agents", "training", "entry"]
+LAYERS = ["base", "lattice", "scene", "env", "multi", "render", "agents", "training", "entry"]
 BASE = {"errors", "atomic", "paths", "cli_help", "gl"}
 ENTRY = {"export", "preview", "__init__"}
 

@@ -13,6 +13,7 @@ from uav_mujoco.env import rewards
 from uav_mujoco.env.actions import ActionMode, action_space, make_action_mode
 from uav_mujoco.env.config import PERMUTATIONS, EnvConfig, algorithm_argument, env_overrides, permutation_config
 from uav_mujoco.env.mixture import MixedPermutationEnv, is_mixture, mixture_parts
+from uav_mujoco.env.observation import observation_space, observe, step_info
 from uav_mujoco.env.sensor import VoxelSensor
 from uav_mujoco.env.shield import safe_moves
 from uav_mujoco.env.spawn import Episode, sample_episode
@@ -54,18 +55,7 @@ class UavNavEnv(gym.Env):
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": 1.0 / config.period}
         self.action_space = action_space(config.action_mode)
-        n = config.map.size
-        bound = float(np.linalg.norm(config.scene.arena_size))
-        spaces: dict[str, gym.Space] = {
-            "map": gym.spaces.Box(0, 1, shape=(len(config.map.channels), n, n, n), dtype=np.uint8),
-            "goal": gym.spaces.Box(-bound, bound, shape=(3,), dtype=np.float32),
-        }
-        if config.observe_velocity:
-            speed = 2.0 * config.scene.uav.max_speed
-            spaces["velocity"] = gym.spaces.Box(-speed, speed, shape=(3,), dtype=np.float32)
-        if config.observe_offset:
-            spaces["offset"] = gym.spaces.Box(-0.5, 0.5, shape=(3,), dtype=np.float32)
-        self.observation_space = gym.spaces.Dict(spaces)
+        self.observation_space = observation_space(config)
         # None until the first reset() builds them (step and render check ``episode`` first)
         self.scene: Scene = None  # type: ignore[assignment]
         self.data: mujoco.MjData = None  # mujoco has no type information: any value type-checks
@@ -207,14 +197,7 @@ class UavNavEnv(gym.Env):
             voxel = self._voxel_of(position)
             revisited = bool(self._visited[voxel])
             self._visited[voxel] = True
-        terms = {
-            "goal": rewards.goal_term(success),
-            "collision": rewards.collision_term(collided),
-            "dist": rewards.dist_term(previous, self._distance),
-            "time": rewards.time_term(),
-            "step": rewards.step_term(command),
-            "revisit": rewards.revisit_term(revisited),
-        }
+        terms = rewards.step_terms(success, collided, previous, self._distance, command, revisited)
         self._steps += 1
         self._ended = success or collided
         reward, info = self._info(terms, success, collision)
@@ -241,27 +224,24 @@ class UavNavEnv(gym.Env):
         return "dynamic" if (kinds == KIND_DYNAMIC).any() else "static"
 
     def _observation(self) -> dict[str, np.ndarray]:
-        obs = {"map": self.sensor.observe(self.data), "goal": (self.episode.goal - self.position).astype(np.float32)}
-        if self.config.observe_velocity:
-            obs["velocity"] = self.velocity.astype(np.float32)
-        if self.config.observe_offset:
-            grid = self.scene.grid
-            centre = grid.centre_of(self.sensor.centre_index(self.position))
-            obs["offset"] = np.clip((self.position - centre) / grid.voxel, -0.5, 0.5).astype(np.float32)
-        return obs
+        return observe(
+            self.config, self.sensor, self.data, self.scene.grid, self.episode.goal, self.position, self.velocity
+        )
 
     def _info(self, terms: dict[str, float], success: bool, collision: str) -> tuple[float, dict[str, Any]]:
         reward, scaled = self.config.reward.combine(terms)
-        return reward, {
-            **scaled,
-            "is_success": bool(success),
-            "collision": collision,
-            "distance_to_goal": self._distance,
-            "path_length": self._path_length,
-            "start_goal_distance": float(np.linalg.norm(self.episode.goal - self.episode.start)),
-            "optimal_path_length": self.episode.optimal_length,
-            "steps": self._steps,
-        }
+        episode = self.episode
+        return reward, step_info(
+            scaled,
+            success,
+            collision,
+            self._distance,
+            self._path_length,
+            episode.start,
+            episode.goal,
+            episode.optimal_length,
+            self._steps,
+        )
 
     # -- rendering -----------------------------------------------------------------------------------
     def render(self):

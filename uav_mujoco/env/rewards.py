@@ -48,6 +48,20 @@ def revisit_term(revisited: bool) -> float:
     return 1.0 if revisited else 0.0
 
 
+def step_terms(
+    success: bool, collided: bool, previous_distance: float, distance: float, command: np.ndarray, revisited: bool
+) -> dict[str, float]:
+    """Every unscaled term of one step, keyed by ``TERMS``."""
+    return {
+        "goal": goal_term(success),
+        "collision": collision_term(collided),
+        "dist": dist_term(previous_distance, distance),
+        "time": time_term(),
+        "step": step_term(command),
+        "revisit": revisit_term(revisited),
+    }
+
+
 @dataclass(frozen=True)
 class RewardConfig:
     """Scales of the Eq. 2 terms; the sign is in the scale (collision, time, step and revisit are penalties)."""

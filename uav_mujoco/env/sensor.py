@@ -87,14 +87,12 @@ class VoxelSensor:
         self._padded = np.pad(np.asarray(static_occupied, dtype=np.uint8), self._half, constant_values=1)
         self._rbound = model.geom_rbound[self.dynamic_geoms].copy()
         sizes = model.geom_size[self.dynamic_geoms, 0]
-        # equal spheres no larger than a voxel (the scene's movers) take the fast path
-        self._sphere_radius = (
-            float(sizes[0])
-            if len(sizes)
-            and np.all(model.geom_type[self.dynamic_geoms] == mujoco.mjtGeom.mjGEOM_SPHERE)
-            and np.all(sizes == sizes[0])
-            and sizes[0] <= grid.voxel
-            else None
+        # spheres no larger than a voxel (the scene's movers, other UAVs) take the fast path, one call per radius
+        spheres = bool(len(sizes)) and bool(
+            np.all(model.geom_type[self.dynamic_geoms] == mujoco.mjtGeom.mjGEOM_SPHERE) and np.all(sizes <= grid.voxel)
+        )
+        self._sphere_groups: list[tuple[np.ndarray, float]] | None = (
+            [(sizes == r, float(r)) for r in np.unique(sizes)] if spheres else None
         )
         self._previous = np.zeros((config.size,) * 3, dtype=np.uint8)
         memory = {"visited", "revisited"} & set(config.channels)
@@ -184,14 +182,33 @@ class VoxelSensor:
         layer = np.zeros((self.config.size,) * 3, dtype=np.uint8)
         if not near.any():
             return layer
-        fast = kernels() if self._sphere_radius is not None else None
+        groups = self._sphere_groups
+        fast = kernels() if groups is not None else None
         if fast is not None:
-            fast.sphere_layer(
-                layer, pos[near], self._sphere_radius, self.grid.lo, self.grid.voxel, self.config.lines_per_voxel, first
-            )
+            for member, radius in groups:  # type: ignore[union-attr]
+                if (near & member).any():
+                    fast.sphere_layer(
+                        layer,
+                        pos[near & member],
+                        radius,
+                        self.grid.lo,
+                        self.grid.voxel,
+                        self.config.lines_per_voxel,
+                        first,
+                    )
             return layer
-        if self._sphere_radius is not None:
-            cells = sphere_voxels(pos[near], self._sphere_radius, self.grid, self.config.lines_per_voxel) - first
+        if groups is not None:
+            lines = self.config.lines_per_voxel
+            cells = (
+                np.concatenate(
+                    [
+                        sphere_voxels(pos[near & m], r, self.grid, lines).reshape(-1, 3)
+                        for m, r in groups
+                        if (near & m).any()
+                    ]
+                )
+                - first
+            )
         else:
             cells = (
                 voxelise(

@@ -55,10 +55,13 @@ def sample_episode(
     avoid_radius: float = 0.0,
     goal_avoid_radius: float = 0.0,
     planner: GridPlanner | None = None,
+    apart=(),
+    apart_radius: float = 0.0,
 ) -> Episode:
     """Draw start and goal voxel centres ``distance`` +- ``tolerance`` apart, both with ``clearance``,
     the start at least ``avoid_radius`` and the goal ``goal_avoid_radius`` from every point of ``avoid``
-    (the movers' initial positions), and joined by an A* path."""
+    (the movers' initial positions), both at least ``apart_radius`` from every point of ``apart`` (the
+    other UAVs' starts and goals), and joined by an A* path."""
     grid = scene.grid
     candidates = spawn_candidates(scene, clearance)
     cells = np.argwhere(candidates)
@@ -73,9 +76,18 @@ def sample_episode(
     else:
         gap = np.linalg.norm(centres[:, None, :] - movers[None, :, :], axis=2)  # (cells, movers)
         start_ok, goal_ok = np.all(gap >= avoid_radius, axis=1), np.all(gap >= goal_avoid_radius, axis=1)
+    others = np.asarray(apart, dtype=float).reshape(-1, 3)
+    if len(others):
+        spaced = np.all(np.linalg.norm(centres[:, None, :] - others[None, :, :], axis=2) >= apart_radius, axis=1)
+        start_ok, goal_ok = start_ok & spaced, goal_ok & spaced
     starts = np.flatnonzero(start_ok)
     if not len(starts):
-        raise LayoutError(f"no start voxel {avoid_radius} m away from the movers: lower mover_clearance")
+        raise LayoutError(
+            f"no start voxel {avoid_radius} m away from the movers"
+            + (f" and {apart_radius} m from the other UAVs' starts and goals" if len(others) else "")
+            + ": lower mover_clearance"
+            + (" or uav_spacing, or fly fewer UAVs" if len(others) else "")
+        )
     if fast is not None:  # the loop below, compiled: numba's Generator draws what NumPy's would
         s, g, path_array = fast.draw_episode(
             cells, centres, starts, goal_ok, rng, distance, tolerance, ATTEMPTS, planner.free, OFFSETS, COSTS

@@ -23,12 +23,12 @@ from uav_mujoco.lattice.regions import box_is_free, summed_volume
 from uav_mujoco.scene.config import SceneConfig
 from uav_mujoco.scene.layout import Primitive, generate_layout
 from uav_mujoco.scene.movers import MoverPlan, MoverSet
-from uav_mujoco.scene.uav_body import UAV_BODY, UAV_COLLISION, add_mover, add_uav, configure_physics
+from uav_mujoco.scene.uav_body import UAV_BODY, UAV_COLOURS, add_mover, add_uav, configure_physics, uav_prefix
 
 if TYPE_CHECKING:
     from uav_mujoco.scene.reuse import ReusedModel
 
-KIND_NONE, KIND_STATIC, KIND_DYNAMIC = 0, 1, 2
+KIND_NONE, KIND_STATIC, KIND_DYNAMIC, KIND_UAV = 0, 1, 2, 3
 CONNECTED_SHARE = 0.95
 """A layout is kept when its largest connected free region holds this share of the free voxels."""
 LAYOUT_ATTEMPTS = 20
@@ -65,7 +65,23 @@ class Scene:
     mover_mocap: np.ndarray
     goal_mocap: int
     geom_kind: np.ndarray
-    """Per geom: KIND_STATIC, KIND_DYNAMIC or KIND_NONE (visual geoms and the UAV itself)."""
+    """Per geom: KIND_STATIC, KIND_DYNAMIC (movers), KIND_UAV (every UAV's collision sphere) or KIND_NONE
+    (visual geoms)."""
+    uav_bodies: np.ndarray
+    """Body ids of the ``config.n_uavs`` UAVs, UAV 0 first (``uav_body``)."""
+    uav_geoms: np.ndarray
+    """Collision geom id of each UAV."""
+    uav_qpos_of: np.ndarray
+    """(n_uavs, 3) qpos addresses of each UAV's slide joints (row 0 is ``uav_qpos``)."""
+    uav_origin_of: np.ndarray
+    """(n_uavs, 3) where each UAV is at qpos 0 (its body's position: the origin for UAV 0, its parking
+    position outside the arena for the others); a UAV's position is its qpos plus this."""
+    uav_dof_of: np.ndarray
+    """(n_uavs, 3) dof addresses of each UAV's slide joints."""
+    uav_ctrl_of: np.ndarray
+    """(n_uavs, 3) ctrl indices of each UAV's velocity actuators (row 0 is 0, 1, 2)."""
+    goal_mocap_of: np.ndarray
+    """Mocap index of each UAV's goal marker (``goal`` for UAV 0, ``goal_1`` ... for the others)."""
     layout: tuple[Primitive, ...] = ()
     """The static obstacles, as drawn."""
     _reuse: ReusedModel | None = field(default=None, repr=False)
@@ -170,13 +186,29 @@ def _handles(config: SceneConfig, model: mujoco.MjModel, layout: list[Primitive]
     geom_kind = np.zeros(model.ngeom, dtype=np.int8)
     geom_kind[static_geoms] = KIND_STATIC
     geom_kind[mover_geoms] = KIND_DYNAMIC
-    joints = [model.joint(f"uav_{a}") for a in "xyz"]
+    prefixes = [uav_prefix(i) for i in range(config.n_uavs)]
+    uav_geoms = np.array([model.geom(f"{p}_collision").id for p in prefixes], dtype=int)
+    geom_kind[uav_geoms] = KIND_UAV
+    joints = [[model.joint(f"{p}_{a}") for a in "xyz"] for p in prefixes]
+    qpos_of = np.array([[int(j.qposadr[0]) for j in row] for row in joints], dtype=int)
+    dof_of = np.array([[int(j.dofadr[0]) for j in row] for row in joints], dtype=int)
+    ctrl_of = np.array([[model.actuator(f"{p}_v{a}").id for a in "xyz"] for p in prefixes], dtype=int)
     return dict(
         elements=elements,
         uav_body=uav_body,
-        uav_geom=model.geom(UAV_COLLISION).id,
-        uav_qpos=np.array([int(j.qposadr[0]) for j in joints]),
-        uav_dof=np.array([int(j.dofadr[0]) for j in joints]),
+        uav_geom=int(uav_geoms[0]),
+        uav_qpos=qpos_of[0],
+        uav_dof=dof_of[0],
+        uav_bodies=np.array([model.body(p).id for p in prefixes], dtype=int),
+        uav_geoms=uav_geoms,
+        uav_qpos_of=qpos_of,
+        uav_dof_of=dof_of,
+        uav_ctrl_of=ctrl_of,
+        uav_origin_of=np.array([parking_position(config, i) if i else (0.0, 0.0, 0.0) for i in range(config.n_uavs)]),
+        goal_mocap_of=np.array(
+            [model.body_mocapid[model.body("goal" if i == 0 else f"goal_{i}").id] for i in range(config.n_uavs)],
+            dtype=int,
+        ),
         static_geoms=static_geoms,
         mover_geoms=mover_geoms,
         mover_bodies=mover_bodies,
@@ -207,7 +239,28 @@ def make_spec(config: SceneConfig, layout: list[Primitive]) -> mujoco.MjSpec:
         size=[0.15, 0, 0],
         rgba=[0.9, 0.1, 0.1, 0.8],
     )
+    for i in range(1, config.n_uavs):  # after everything else: a one-UAV scene keeps its model
+        add_uav(spec, config.uav, pos=parking_position(config, i), index=i)
+        marker = spec.worldbody.add_body(name=goal_name(i), mocap=True, pos=list(parking_position(config, i)))
+        marker.add_geom(
+            default=spec.find_default("visual"),
+            name=f"goal_{i}_marker",
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[0.15, 0, 0],
+            rgba=[*UAV_COLOURS[i % len(UAV_COLOURS)], 0.6],
+        )
     return spec
+
+
+def goal_name(index: int) -> str:
+    """The mocap body marking UAV ``index``'s goal: ``goal`` for UAV 0, ``goal_1`` ... for the others."""
+    return "goal" if index == 0 else f"goal_{index}"
+
+
+def parking_position(config: SceneConfig, index: int) -> tuple[float, float, float]:
+    """Where UAV ``index`` waits outside the closed arena, apart from every geom (before its episode places
+    it, and after a crash takes it out of the arena)."""
+    return (config.arena_size[0] + 2.0 * index, 0.0, -config.arena_size[2] - 2.0)
 
 
 def _add_arena(spec: mujoco.MjSpec, config: SceneConfig) -> None:

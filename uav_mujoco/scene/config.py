@@ -20,6 +20,8 @@ COUNT_FIELDS = ("n_walls", "n_pillars", "n_floating", "n_tunnels")
 # Largest share of the arena floor that obstacle footprints (at their largest size) may cover.
 MAX_FOOTPRINT_SHARE = 0.3
 # Bounds that keep a scene's lattice and physics affordable; checked before anything is allocated.
+MAX_UAVS = 64
+"""The most learning UAVs one scene holds."""
 MAX_VOXELS = 1_000_000
 MIN_VOXEL_SIZE = 0.05
 TIMESTEP_RANGE = (0.001, 0.05)
@@ -82,6 +84,10 @@ class SceneConfig:
     """Mover speeds in m/s, drawn uniformly per mover."""
     mover_radius: float = 0.25
     """Radius of a mover's collision sphere in m."""
+    n_uavs: int = 1
+    """Learning UAVs in the arena: 1 for the single-UAV env; more for the multi-UAV env (``uav_mujoco.multi``)."""
+    uav_spacing: float = 1.0
+    """Least distance in m between any two of the UAVs' starts and goals (with several UAVs)."""
     uav: UavConfig = field(default_factory=UavConfig)
     timestep: float = 0.02
     """Physics timestep in s (implicitfast integrator)."""
@@ -110,6 +116,16 @@ class SceneConfig:
             if getattr(self, name) is not None:
                 check_int_range(owner, name, getattr(self, name), 0)
         check_int_range(owner, "n_movers", self.n_movers, 0)
+        check_positive(owner, "uav_spacing", self.uav_spacing)
+        check_int_range(owner, "n_uavs", self.n_uavs, 1, MAX_UAVS)
+        if self.n_uavs > self.max_uavs():
+            fail(
+                owner,
+                "n_uavs",
+                self.n_uavs,
+                f"at most {self.max_uavs()} UAVs' starts and goals fit {self.uav_spacing:g} m apart in this arena: "
+                "use fewer UAVs, a larger arena or a smaller uav_spacing",
+            )
         for name in (
             "wall_length_range",
             "wall_height_range",
@@ -190,6 +206,13 @@ class SceneConfig:
     def _largest_footprint_field(self) -> str:
         footprints = self._footprints()
         return max(footprints, key=lambda name: footprints[name])
+
+    def max_uavs(self) -> int:
+        """UAVs whose starts and goals fit ``uav_spacing`` apart: half the points of a lattice of that spacing
+        kept half a spacing inside the arena (an upper bound; obstacles may leave room for fewer)."""
+        d = self.uav_spacing
+        points = math.prod(max(0, math.floor((side - d) / d + 1e-9) + 1) for side in self.arena_size)
+        return min(MAX_UAVS, points // 2)
 
     def max_movers(self) -> int:
         """Movers need a free region each; allow one per 2 m^2 of floor."""

@@ -44,40 +44,63 @@ def add_mesh_asset(spec: mujoco.MjSpec, name: str, span: float) -> None:
     spec.add_mesh(name=name, file=filename)
 
 
-def add_uav(spec: mujoco.MjSpec, config: UavConfig, pos=(0.0, 0.0, 0.0)) -> mujoco.MjsBody:
-    """Add the velocity-controlled UAV to ``spec``'s world body and return the body."""
+def uav_prefix(index: int) -> str:
+    """The name prefix of UAV ``index``'s elements: ``uav`` for UAV 0 (the single-UAV scene's names),
+    ``uav_1``, ``uav_2`` ... for the others (body ``uav_1``, joints ``uav_1_x``, actuators ``uav_1_vx``)."""
+    return UAV_BODY if index == 0 else f"{UAV_BODY}_{index}"
+
+
+UAV_COLOURS = (
+    (0.15, 0.35, 0.9),
+    (0.1, 0.7, 0.3),
+    (0.75, 0.2, 0.75),
+    (0.1, 0.7, 0.75),
+    (0.85, 0.75, 0.1),
+    (0.45, 0.3, 0.15),
+    (0.55, 0.55, 0.55),
+    (0.9, 0.35, 0.5),
+)
+"""Body colours of the UAVs by index (repeating): UAV 0 keeps the single-UAV scene's blue."""
+
+
+def add_uav(spec: mujoco.MjSpec, config: UavConfig, pos=(0.0, 0.0, 0.0), index: int = 0) -> mujoco.MjsBody:
+    """Add velocity-controlled UAV ``index`` (names from ``uav_prefix``) to ``spec``'s world body and return
+    the body; its three actuators follow those already in ``spec``."""
     add_default_classes(spec)
     add_mesh_asset(spec, UAV_MESH, UAV_SPAN)
     visual, collision = spec.find_default("visual"), spec.find_default("collision")
-    body = spec.worldbody.add_body(name=UAV_BODY, pos=list(pos), gravcomp=1.0)
-    for name, axis in zip(UAV_JOINTS, _AXES):
-        body.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=list(axis))
+    prefix = uav_prefix(index)
+    body = spec.worldbody.add_body(name=prefix, pos=list(pos), gravcomp=1.0)
+    for axis_name, axis in zip("xyz", _AXES):
+        body.add_joint(name=f"{prefix}_{axis_name}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=list(axis))
     body.add_geom(
         default=visual,
-        name="uav_visual",
+        name=f"{prefix}_visual",
         type=mujoco.mjtGeom.mjGEOM_MESH,
         meshname=UAV_MESH,
-        rgba=[0.15, 0.35, 0.9, 1.0],
+        rgba=[*UAV_COLOURS[index % len(UAV_COLOURS)], 1.0],
     )
     body.add_geom(
         default=collision,
-        name=UAV_COLLISION,
+        name=f"{prefix}_collision",
         type=mujoco.mjtGeom.mjGEOM_SPHERE,
         size=[config.collision_radius, 0, 0],
         mass=config.mass,
     )
-    body.add_site(name="uav_centre", size=[0.02, 0, 0])
-    body.add_camera(name="uav_fpv", pos=[0.1, 0, 0], xyaxes=[0, -1, 0, 0, 0, 1], fovy=90)
+    body.add_site(name=f"{prefix}_centre", size=[0.02, 0, 0])
+    body.add_camera(name=f"{prefix}_fpv", pos=[0.1, 0, 0], xyaxes=[0, -1, 0, 0, 0, 1], fovy=90)
     body.add_camera(
-        name="uav_chase",
+        name=f"{prefix}_chase",
         pos=[-2.0, 0, 1.0],
         xyaxes=[0, -1, 0, 0.45, 0, 0.9],
         mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACK,
         fovy=60,
     )
     force = config.mass * config.max_acceleration
-    for name, joint in zip(UAV_ACTUATORS, UAV_JOINTS):
-        actuator = spec.add_actuator(name=name, target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+    for axis_name in "xyz":
+        actuator = spec.add_actuator(
+            name=f"{prefix}_v{axis_name}", target=f"{prefix}_{axis_name}", trntype=mujoco.mjtTrn.mjTRN_JOINT
+        )
         actuator.set_to_velocity(kv=config.velocity_gain)
         actuator.ctrllimited = 1
         actuator.ctrlrange = [-config.max_speed, config.max_speed]
