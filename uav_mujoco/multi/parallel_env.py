@@ -78,7 +78,9 @@ class MultiUavEnv(ParallelEnv):
             config = permutation_config(permutation or "perm1", algorithm, **overrides)
         elif overrides:
             config = replace(config, **env_overrides(overrides, "MultiUavEnv"))
-        scene_fields = {k: v for k, v in (("n_uavs", n_uavs), ("uav_spacing", uav_spacing)) if v is not None}
+        scene_fields: dict[str, Any] = {
+            k: v for k, v in (("n_uavs", n_uavs), ("uav_spacing", uav_spacing)) if v is not None
+        }
         if scene_fields:  # SceneConfig checks the count (and how many fit) before any scene is built
             config = replace(config, scene=replace(config.scene, **scene_fields))
         if render_mode is not None and render_mode != "rgb_array":
