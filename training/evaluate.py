@@ -3,6 +3,7 @@
     python training/evaluate.py --model dqn --baselines greedy,astar --permutations perm2,perm6 --episodes 100
     python training/evaluate.py --model ppo --model dqn --model ddpg --split test --episodes 300 --permutations all
     python training/evaluate.py --model dqn --baselines greedy --permutations perm6 --episodes 100 --failures
+    python training/evaluate.py --model dqn --baselines local-astar --permutations perm3,perm6 --uavs 2,4,8
 
 Deterministic actions; episode i is seed start + i, the same for every policy, so the rows compare the
 same episodes. --split validation (the default, seeds 5,000,000 + i) is for every comparison used to
@@ -11,7 +12,9 @@ policies (uav_mujoco/agents/seeds.py); --seed-start N for anything else. Success
 interval, static and dynamic collision rate, timeout rate, mean flown path length, SPL (failures count 0)
 and mean steps per episode; with --failures, how many episodes failed in each class of
 uav_mujoco/env/failures.py (static hits into mapped voxels, grazing or unmapped; mover hits by the mover
-or the UAV approaching; timeouts stuck or looping).
+or the UAV approaching; timeouts stuck or looping). With --uavs N (or a list) every policy is flown by N
+UAVs in one arena (uav_mujoco.multi; one shared model drives every UAV) and the figures are per UAV,
+with the UAV-UAV collision rate beside the static and mover ones.
 """
 
 from __future__ import annotations
@@ -44,6 +47,21 @@ COLUMNS = (
     "mean_path_length",
     "spl",
     "mean_steps",
+)
+
+SWARM_COLUMNS = (
+    "policy",
+    "permutation",
+    "n_uavs",
+    "uav_episodes",
+    "success_rate",
+    "success_ci95_low",
+    "success_ci95_high",
+    "static_collision_rate",
+    "dynamic_collision_rate",
+    "uav_collision_rate",
+    "timeout_rate",
+    "spl",
 )
 
 
@@ -110,8 +128,29 @@ def parser() -> argparse.ArgumentParser:
         help="also fly every model with the safety shield (uav_mujoco/agents/shield.py): a second row per model "
         "and scene, named MODEL+shield",
     )
+    p.add_argument(
+        "--uavs",
+        default="",
+        metavar="LIST",
+        help="comma-separated UAV counts (e.g. 2,4,8): fly every policy with that many UAVs in one arena and "
+        "report per-UAV figures (baselines: greedy, local-astar); empty: the single-UAV env",
+    )
     p.add_argument("--out", type=Path, help="write OUT.json and OUT.csv (None: print only)")
     return p
+
+
+def _uav_counts(p: argparse.ArgumentParser, value: str) -> list[int]:
+    from uav_mujoco.scene.config import MAX_UAVS
+
+    try:
+        counts = [int(v) for v in value.split(",") if v.strip()]
+    except ValueError:
+        counts = []
+        p.error(f"--uavs={value!r} is invalid: give comma-separated integers from 1 to {MAX_UAVS}")
+    bad = [n for n in counts if not 1 <= n <= MAX_UAVS]
+    if bad:
+        p.error(f"--uavs={value!r} is invalid: every count must be from 1 to {MAX_UAVS} (got {bad[0]})")
+    return counts
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -122,6 +161,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         args.baselines = _list(args.baselines, BASELINE_NAMES, "--baselines") if args.baselines else []
     except argparse.ArgumentTypeError as error:
         p.error(str(error))
+    args.uavs = _uav_counts(p, args.uavs)
+    if args.uavs and (args.failures or args.shield):
+        p.error("--uavs flies the multi-UAV env, which has no --failures or --shield yet: leave those out")
+    if args.uavs and set(args.baselines) - {"greedy", "local-astar"}:
+        p.error("--uavs takes the baselines greedy and local-astar (the others need the single-UAV env)")
     if not args.model and not args.baselines:
         p.error("nothing to evaluate: give --model PATH and/or --baselines LIST")
     if args.episodes < 1:
@@ -180,7 +224,48 @@ def policies(args):
     return out
 
 
+def swarm_rows(args) -> list[dict]:
+    """Per-UAV rows of every model (one shared model for all UAVs) and baseline, for each UAV count."""
+    from uav_mujoco.agents.evaluation import wilson_interval
+    from uav_mujoco.agents.pretrained import load_policy
+    from uav_mujoco.env.baselines import make_baseline
+    from uav_mujoco.env.config import permutation_config
+    from uav_mujoco.multi import MultiUavEnv
+    from uav_mujoco.multi.evaluation import evaluate_swarm, per_uav, shared_policy
+
+    fliers = []
+    for source in args.model:
+        trained = load_policy(source)
+        fliers.append((trained.name, lambda perm, n, t=trained: (t.make_swarm(perm, n), shared_policy(t.predict))))
+    for name in args.baselines:
+
+        def baseline(perm, n, name=name):
+            env = MultiUavEnv(permutation_config(perm, action_mode=args.action_mode), n_uavs=n)
+            return env, per_uav(make_baseline(name, env, seed=args.seed_start))
+
+        fliers.append((name, baseline))
+    rows = []
+    for name, make in fliers:
+        for n in args.uavs:
+            for permutation in args.permutations:
+                env, act = make(permutation, n)
+                result = evaluate_swarm(act, env, args.episodes, args.seed_start)
+                env.close()
+                low, high = wilson_interval(round(result.success_rate * result.uav_episodes), result.uav_episodes)
+                row = {"policy": name, "permutation": permutation, "split": args.split, **result.as_dict()}
+                row.update(success_ci95_low=low, success_ci95_high=high)
+                rows.append(row)
+                print(
+                    f"  {name:<16} {permutation:<8} {n:>2} UAVs  success {row['success_rate']:.2f} "
+                    f"[{low:.2f}, {high:.2f}]  UAV-UAV {row['uav_collision_rate']:.3f}  SPL {row['spl']:.2f}",
+                    flush=True,
+                )
+    return rows
+
+
 def run(args) -> list[dict]:
+    if args.uavs:
+        return swarm_rows(args)
     from uav_mujoco.agents.evaluation import evaluate, wilson_interval
     from uav_mujoco.env.failures import FailureRecorder, count_failures
 
@@ -214,10 +299,11 @@ def run(args) -> list[dict]:
 
 
 def table(rows: list[dict]) -> str:
-    head = "| " + " | ".join(COLUMNS) + " |"
-    lines = [head, "|" + " --- |" * len(COLUMNS)]
+    columns = SWARM_COLUMNS if "n_uavs" in rows[0] else COLUMNS
+    head = "| " + " | ".join(columns) + " |"
+    lines = [head, "|" + " --- |" * len(columns)]
     for row in rows:
-        cells = [f"{row[c]:.2f}" if isinstance(row[c], float) else str(row[c]) for c in COLUMNS]
+        cells = [f"{row[c]:.2f}" if isinstance(row[c], float) else str(row[c]) for c in columns]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 

@@ -53,6 +53,13 @@ class Policy:
         action mode and map."""
         return self.loaded.make_env(permutation, **env_kwargs)
 
+    def make_swarm(self, permutation: str = "perm6", n_uavs: int = 4, **env_kwargs):
+        """A multi-UAV env (``uav_mujoco.multi.MultiUavEnv``) of ``n_uavs`` UAVs, each flying the env this
+        policy was trained for (its map channels, action mode and env options)."""
+        from uav_mujoco.multi import MultiUavEnv
+
+        return MultiUavEnv(self.loaded.preset.env_config(permutation, **env_kwargs), n_uavs=n_uavs)
+
     def __repr__(self) -> str:
         return f"Policy({self.name!r}, algorithm={self.algorithm!r}, path={str(self.loaded.path)!r})"
 

@@ -1,0 +1,91 @@
+"""Per-UAV figures of a swarm: every UAV of every episode is one trial (success, static / mover / UAV–UAV
+collision, timeout, SPL), the same episodes for every policy (episode i is seed ``seed_start + i``)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any, Callable
+
+import numpy as np
+
+from uav_mujoco.multi.parallel_env import MultiUavEnv
+
+Act = Callable[[dict[str, dict[str, np.ndarray]]], dict[str, Any]]
+"""A swarm policy: the observations of the agents still flying -> an action for each."""
+
+
+@dataclass(frozen=True)
+class SwarmResult:
+    n_uavs: int
+    episodes: int
+    uav_episodes: int
+    """Trials: episodes x UAVs (the UAVs of one episode are not independent of each other)."""
+    success_rate: float
+    static_collision_rate: float
+    dynamic_collision_rate: float
+    """Hits of scripted movers."""
+    uav_collision_rate: float
+    """UAV–UAV collisions (each UAV of a colliding pair counts)."""
+    timeout_rate: float
+    mean_path_length: float
+    spl: float
+    mean_steps: float
+
+    def as_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+def shared_policy(predict: Callable[[dict[str, np.ndarray]], np.ndarray]) -> Act:
+    """A swarm policy from one policy's batched ``predict``: every flying UAV's observation in one batch
+    (parameter sharing)."""
+
+    def act(observations: dict[str, dict[str, np.ndarray]]) -> dict[str, Any]:
+        names = list(observations)
+        keys = observations[names[0]]
+        batch = {k: np.stack([observations[n][k] for n in names]) for k in keys}
+        actions = predict(batch)
+        return {n: actions[i] for i, n in enumerate(names)}
+
+    return act
+
+
+def per_uav(policy: Callable[[dict[str, np.ndarray]], Any]) -> Act:
+    """A swarm policy that calls a one-observation policy (a baseline) for each UAV in turn."""
+    return lambda observations: {name: policy(obs) for name, obs in observations.items()}
+
+
+def evaluate_swarm(act: Act, env: MultiUavEnv, episodes: int, seed_start: int) -> SwarmResult:
+    """Fly ``episodes`` episodes of ``act`` in ``env`` and count every UAV's outcome."""
+    outcomes: list[str] = []
+    flown: list[float] = []
+    optimal: list[float] = []
+    steps: list[int] = []
+    for e in range(episodes):
+        observations, infos = env.reset(seed=seed_start + e)
+        last = dict(infos)
+        while env.agents:
+            observations, _, _, _, infos = env.step(act({a: observations[a] for a in env.agents}))
+            last.update(infos)
+        outcomes += env.outcomes
+        for name in env.possible_agents:
+            flown.append(last[name]["path_length"])
+            optimal.append(last[name]["optimal_path_length"])
+            steps.append(last[name]["steps"])
+    kinds = np.array(outcomes)
+    flown_m, optimal_m = np.array(flown), np.array(optimal)
+    success = kinds == "success"
+    spl = np.where(success, optimal_m / np.maximum(flown_m, optimal_m), 0.0)
+    rate = lambda kind: float(np.mean(kinds == kind))  # noqa: E731
+    return SwarmResult(
+        n_uavs=env.n_uavs,
+        episodes=episodes,
+        uav_episodes=len(kinds),
+        success_rate=rate("success"),
+        static_collision_rate=rate("static"),
+        dynamic_collision_rate=rate("dynamic"),
+        uav_collision_rate=rate("uav"),
+        timeout_rate=rate("timeout"),
+        mean_path_length=float(flown_m.mean()),
+        spl=float(spl.mean()),
+        mean_steps=float(np.mean(steps)),
+    )
