@@ -103,6 +103,12 @@ class CurriculumFlags:
     freeze_extractor: bool = flag(False, "freeze the Conv3d extractor after stage 1", run_field="freeze_extractor")
     seed: int = flag(0, "the run's seed (training range: 0 to 99,999)", run_field="seed")
     n_envs: int | None = flag(None, "parallel envs (default: the preset's)", run_field="n_envs")
+    uavs: int = flag(
+        1,
+        "UAVs per training arena: above 1 one shared model flies them all, each UAV a slot of the vector env, "
+        "and evaluations are per UAV (uav_mujoco.multi)",
+        run_field="uavs",
+    )
     vec: str = flag("dummy", "DummyVecEnv or SubprocVecEnv for the envs", choices=("dummy", "subproc"), run_field="vec")
     eval_freq: int = flag(4_000, "env steps between evaluations", run_field="eval_freq")
     eval_episodes: int = flag(20, "episodes per evaluation (validation seeds 1,000,000 + i)", run_field="eval_episodes")
@@ -201,6 +207,7 @@ def build_config(args: argparse.Namespace, p: argparse.ArgumentParser):
             freeze_extractor=flags.freeze_extractor,
             seed=flags.seed,
             n_envs=flags.n_envs,
+            uavs=flags.uavs,
             vec=flags.vec,
             eval_freq=flags.eval_freq,
             eval_episodes=flags.eval_episodes,

@@ -157,13 +157,21 @@ def env_factory(permutation: str, preset: AgentPreset, seed: int) -> Callable[[]
 
 
 def make_vec_env(
-    permutation: str, preset: AgentPreset, seed: int, n_envs: int | None = None, vec: str = "dummy"
+    permutation: str, preset: AgentPreset, seed: int, n_envs: int | None = None, vec: str = "dummy", uavs: int = 1
 ) -> VecEnv:
-    """Training envs of a permutation (VecNormalize on the reward where the preset asks, as for PPO)."""
-    n = n_envs or preset.n_envs
-    fns = [env_factory(permutation, preset, seed + ENV_SEED_STRIDE * i) for i in range(n)]
-    venv: VecEnv = SubprocVecEnv(fns) if vec == "subproc" and n > 1 else DummyVecEnv(fns)
-    venv.seed(seed)
+    """Training envs of a permutation (VecNormalize on the reward where the preset asks, as for PPO); with
+    ``uavs`` > 1 one multi-UAV arena whose UAVs are the slots (``SwarmVecEnv``)."""
+    venv: VecEnv
+    if uavs > 1:
+        from uav_mujoco.agents.swarm_vec_env import SwarmVecEnv
+        from uav_mujoco.multi import MultiUavEnv
+
+        venv = SwarmVecEnv(MultiUavEnv(preset.env_config(permutation), n_uavs=uavs), seed=seed)
+    else:
+        n = n_envs or preset.n_envs
+        fns = [env_factory(permutation, preset, seed + ENV_SEED_STRIDE * i) for i in range(n)]
+        venv = SubprocVecEnv(fns) if vec == "subproc" and n > 1 else DummyVecEnv(fns)
+        venv.seed(seed)
     if preset.vec_normalize:
         # the reward only: the extractor scales the goal itself, and a per-axis running normalisation of
         # g bent the direction g/|g| it computes by a median 36 degrees within 1 m of the goal

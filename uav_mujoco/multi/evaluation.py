@@ -21,6 +21,8 @@ class SwarmResult:
     uav_episodes: int
     """Trials: episodes x UAVs (the UAVs of one episode are not independent of each other)."""
     success_rate: float
+    collision_rate: float
+    """Static, mover and UAV–UAV collisions together."""
     static_collision_rate: float
     dynamic_collision_rate: float
     """Hits of scripted movers."""
@@ -28,7 +30,12 @@ class SwarmResult:
     """UAV–UAV collisions (each UAV of a colliding pair counts)."""
     timeout_rate: float
     mean_path_length: float
+    mean_success_path_length: float
+    """Mean flown length in m over successful UAVs (nan when none)."""
+    mean_optimal_length: float
     spl: float
+    mean_return: float
+    """Mean return of a UAV's episode."""
     mean_steps: float
 
     def as_dict(self) -> dict[str, float]:
@@ -60,14 +67,19 @@ def evaluate_swarm(act: Act, env: MultiUavEnv, episodes: int, seed_start: int) -
     flown: list[float] = []
     optimal: list[float] = []
     steps: list[int] = []
+    returns: list[float] = []
     for e in range(episodes):
         observations, infos = env.reset(seed=seed_start + e)
         last = dict(infos)
+        total = dict.fromkeys(env.possible_agents, 0.0)
         while env.agents:
-            observations, _, _, _, infos = env.step(act({a: observations[a] for a in env.agents}))
+            observations, rewards, _, _, infos = env.step(act({a: observations[a] for a in env.agents}))
             last.update(infos)
+            for name, reward in rewards.items():
+                total[name] += float(reward)
         outcomes += env.outcomes
         for name in env.possible_agents:
+            returns.append(total[name])
             flown.append(last[name]["path_length"])
             optimal.append(last[name]["optimal_path_length"])
             steps.append(last[name]["steps"])
@@ -81,11 +93,15 @@ def evaluate_swarm(act: Act, env: MultiUavEnv, episodes: int, seed_start: int) -
         episodes=episodes,
         uav_episodes=len(kinds),
         success_rate=rate("success"),
+        collision_rate=round(rate("static") + rate("dynamic") + rate("uav"), 12),
         static_collision_rate=rate("static"),
         dynamic_collision_rate=rate("dynamic"),
         uav_collision_rate=rate("uav"),
         timeout_rate=rate("timeout"),
         mean_path_length=float(flown_m.mean()),
+        mean_success_path_length=float(flown_m[success].mean()) if success.any() else float("nan"),
+        mean_optimal_length=float(optimal_m.mean()),
         spl=float(spl.mean()),
+        mean_return=float(np.mean(returns)),
         mean_steps=float(np.mean(steps)),
     )

@@ -154,7 +154,8 @@ class MultiUavEnv(ParallelEnv):
         mujoco.mj_forward(scene.model, data)
         n = self.n_uavs
         self.agents = list(self.possible_agents)
-        self._steps = 0
+        self._steps = np.zeros(n, dtype=int)
+        """Steps of each UAV since its episode began (its reset or its ``respawn``)."""
         self._path_length = np.zeros(n)
         self._distance = np.array([np.linalg.norm(e.goal - e.start) for e in self.episodes])
         self._flying = np.ones(n, dtype=bool)
@@ -254,7 +255,7 @@ class MultiUavEnv(ParallelEnv):
                 for i in crashed:  # it stays where it hit until the step ends, then leaves the arena
                     data.ctrl[scene.uav_ctrl_of[i]] = 0.0
                     data.qvel[scene.uav_dof_of[i]] = 0.0
-        self._steps += 1
+        self._steps[moving] += 1
         observations, rewards_out, terminations, truncations, infos = {}, {}, {}, {}, {}
         for i in moving:
             position = ends.get(i, self.position(i))
@@ -273,7 +274,7 @@ class MultiUavEnv(ParallelEnv):
             rewards_out[name], infos[name] = self._info(i, terms, success, collision[i])
             observations[name] = self._observation(i)
             terminations[name] = success or collided
-            truncations[name] = not terminations[name] and self._steps >= cfg.max_episode_steps
+            truncations[name] = not terminations[name] and self._steps[i] >= cfg.max_episode_steps
             if success:
                 self.outcomes[i] = "success"
                 data.ctrl[scene.uav_ctrl_of[i]] = 0.0  # hovers at its goal from now on
@@ -331,8 +332,46 @@ class MultiUavEnv(ParallelEnv):
             episode.start,
             episode.goal,
             episode.optimal_length,
-            self._steps,
+            int(self._steps[index]),
         )
+
+    def respawn(self, agent: str) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """Start a new episode for ``agent``, which has ended, in the same arena while the others fly on: a
+        new start and goal ``uav_spacing`` from every other UAV's position and goal and from the movers.
+        Returns its first observation and info; it is in ``agents`` again (continuous-goal training)."""
+        i, cfg, scene, data, rng = self._index[agent], self.config, self.scene, self.data, self._np_random
+        if rng is None or not self.episodes:
+            raise RuntimeError("respawn() called before reset(): call env.reset() first")
+        if agent in self.agents:
+            raise ValueError(f"agent={agent!r} is still flying: respawn only an agent that has ended")
+        crashed = ("static", "dynamic", "uav")  # parked outside the arena
+        others = [j for j in range(self.n_uavs) if j != i and self.outcomes[j] not in crashed]
+        taken = [p for j in others for p in (self.position(j), self.episodes[j].goal)]
+        episode = sample_episode(
+            scene,
+            rng,
+            cfg.target_distance,
+            cfg.distance_tolerance,
+            cfg.spawn_clearance,
+            avoid=data.mocap_pos[scene.mover_mocap].copy(),
+            avoid_radius=cfg.mover_clearance,
+            goal_avoid_radius=0.0,
+            planner=self._planner,
+            apart=taken,
+            apart_radius=cfg.scene.uav_spacing,
+        )
+        self.episodes[i] = episode
+        self.place_uav(i, episode.start)
+        data.ctrl[scene.uav_ctrl_of[i]] = 0.0
+        data.mocap_pos[scene.goal_mocap_of[i]] = episode.goal
+        self.sensors[i].reset()
+        self._visited[i][:] = False
+        if cfg.reward.revisit:
+            self._visited[i][self._voxel_of(i)] = True
+        self._steps[i], self._path_length[i] = 0, 0.0
+        self._flying[i], self.outcomes[i] = True, "flying"
+        self.agents.append(agent)
+        return self._observation(i), self._info(i, {name: 0.0 for name in rewards.TERMS}, False, "none")[1]
 
     def occupancy_window(self, agent: str) -> np.ndarray:
         """The occupancy layer of ``agent``'s map now (static obstacles, movers and the other UAVs)."""

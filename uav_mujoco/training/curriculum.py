@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import configure
@@ -41,7 +42,7 @@ from uav_mujoco.training import threads
 from uav_mujoco.training.plots import plot_curves, plot_run
 from uav_mujoco.training.reporting import Reporter, stage_label, stage_line
 from uav_mujoco.training.run_config import RunConfig
-from uav_mujoco.training.run_state import Progress
+from uav_mujoco.training.run_state import EVAL_COLUMNS, Progress
 
 
 # -- the stage loop ---------------------------------------------------------------------------------
@@ -91,10 +92,20 @@ class AlgorithmRun:
 
     # -- evaluation ----------------------------------------------------------------------------------
     def _evaluate_row(self, model, venv, k: int, permutation: str, stage_start: int) -> dict:
-        env = self.preset.make_env(permutation)
         vecnorm = venv if isinstance(venv, VecNormalize) else None
-        result = evaluate(model_policy(model, vecnorm), env, self.config.eval_episodes, EVAL_SEED_BASE)
-        env.close()
+        policy = model_policy(model, vecnorm)
+        result: Any
+        if self.config.uavs > 1:  # per-UAV figures of the stage's own arena size, one shared model
+            from uav_mujoco.multi import MultiUavEnv
+            from uav_mujoco.multi.evaluation import evaluate_swarm, shared_policy
+
+            swarm = MultiUavEnv(self.preset.env_config(permutation), n_uavs=self.config.uavs)
+            result = evaluate_swarm(shared_policy(policy), swarm, self.config.eval_episodes, EVAL_SEED_BASE)
+            swarm.close()
+        else:
+            env = self.preset.make_env(permutation)
+            result = evaluate(policy, env, self.config.eval_episodes, EVAL_SEED_BASE)
+            env.close()
         return {
             "algorithm": self.algorithm,
             "stage": k + 1,
@@ -102,7 +113,7 @@ class AlgorithmRun:
             "timesteps": model.num_timesteps,
             "stage_timesteps": model.num_timesteps - stage_start,
             "wall_time": round(self.progress.wall_time(), 1),
-            **result.as_dict(),
+            **{key: value for key, value in result.as_dict().items() if key in EVAL_COLUMNS},
         }
 
     def _update_best(self, model, venv, k: int, row: dict) -> None:
@@ -198,7 +209,7 @@ class AlgorithmRun:
 
     def _run_stage(self, k: int, first: int) -> None:
         cfg, perm = self.config, self.config.stages[k]
-        venv = make_vec_env(perm, self.preset, cfg.seed + STAGE_SEED_STRIDE * k, cfg.n_envs, cfg.vec)
+        venv = make_vec_env(perm, self.preset, cfg.seed + STAGE_SEED_STRIDE * k, cfg.n_envs, cfg.vec, cfg.uavs)
         model, stage_start = self._start_model(k, venv)
         self._set_schedule(model, k, first)
         self.progress.clean_after_resume()
@@ -311,7 +322,7 @@ def summarise(results: dict[str, list[dict]]) -> dict:
             key = f"stage{row['stage']}_{row['permutation']}"
             entry = per_stage.setdefault(key, {"best_success_rate": 0.0})
             entry["best_success_rate"] = max(entry["best_success_rate"], float(row["success_rate"]))
-            entry["final"] = {k: _number(k, v) for k, v in row.items()}
+            entry["final"] = {k: _number(k, v) for k, v in row.items() if v != ""}  # "": a multi-UAV column
         out[algorithm] = per_stage
     return out
 

@@ -45,7 +45,7 @@ from uav_mujoco.agents.preset import ALGORITHMS, PRESET_FILES, AgentPreset
 from uav_mujoco.errors import ConfigError
 from uav_mujoco.training.run_config import RunConfig
 
-RECIPE_KEYS = ("algorithm", "preset", "seed", "torch_threads", "description", "overrides", "phase")
+RECIPE_KEYS = ("algorithm", "preset", "seed", "torch_threads", "description", "start_from", "overrides", "phase")
 SMOKE_EVAL_EPISODES = 5
 """Episodes per evaluation in a capped (smoke-test) recipe run."""
 PHASE_KEYS = (
@@ -56,6 +56,7 @@ PHASE_KEYS = (
     "eval_freq",
     "eval_episodes",
     "freeze_extractor",
+    "uavs",
     "overrides",
 )
 
@@ -71,6 +72,8 @@ class Phase:
     eval_freq: int = 5_000
     eval_episodes: int = 20
     freeze_extractor: bool = False
+    uavs: int = 1
+    """UAVs per training arena (``RunConfig.uavs``): above 1, a multi-UAV phase with one shared model."""
     overrides: dict[str, Any] = field(default_factory=dict)
     """Preset changes for this phase, applied on top of the recipe's ``overrides``."""
 
@@ -90,6 +93,9 @@ class Recipe:
     description: str = ""
     sha256: str = ""
     """Hash of the recipe file's bytes (what a policy.json names)."""
+    start_from: str | None = None
+    """A committed policy (``results/policies/<name>``, of the recipe's algorithm) whose weights start the first
+    phase instead of new ones; None: new weights."""
     cap_steps: int | None = None
     """Smoke test (``capped``): every stage at most this many steps, evaluations as often and of at most
     ``SMOKE_EVAL_EPISODES`` episodes; None: as written."""
@@ -101,6 +107,11 @@ class Recipe:
         duplicates = sorted({n for n in names if names.count(n) > 1})
         if duplicates:
             raise ConfigError(f"recipe {self.name!r}: phase name {duplicates[0]!r} is used twice; names must differ")
+        if self.start_from is not None and self.start_from != self.algorithm:
+            raise ConfigError(
+                f"recipe {self.name!r} start_from={self.start_from!r} is invalid: a {self.algorithm} recipe starts "
+                f"from the committed {self.algorithm} policy ({self.algorithm!r}) or from new weights (no start_from)"
+            )
         for k in range(len(self.phases)):
             self.run_config(k)  # each phase's own checks, before anything trains
 
@@ -131,6 +142,7 @@ class Recipe:
                 record_video=False,
                 init_from=init_from,
                 torch_threads=self.torch_threads,
+                uavs=phase.uavs,
             )
         except ConfigError as error:
             raise ConfigError(f"recipe {self.name!r} phase {phase.name!r}: {error}") from None
@@ -168,6 +180,7 @@ def parse_recipe(text: str, name: str) -> Recipe:
         phases=tuple(_phase(p, k, name) for k, p in enumerate(phases)),
         overrides=_table(raw.get("overrides", {}), f"recipe {name!r} overrides"),
         description=str(raw.get("description", "")),
+        start_from=raw.get("start_from"),
         sha256=hashlib.sha256(text.encode()).hexdigest(),
     )
 
@@ -201,6 +214,7 @@ def _phase(raw: Any, k: int, recipe: str) -> Phase:
         eval_freq=raw.get("eval_freq", 5_000),
         eval_episodes=raw.get("eval_episodes", 20),
         freeze_extractor=bool(raw.get("freeze_extractor", False)),
+        uavs=raw.get("uavs", 1),
         overrides=_table(raw.get("overrides", {}), f"{where} overrides"),
     )
 

@@ -22,6 +22,7 @@ from importlib import metadata
 from pathlib import Path
 
 from uav_mujoco.agents.loading import export_policy
+from uav_mujoco.agents.pretrained import POLICIES_DIR
 from uav_mujoco.atomic import write_bytes_atomic
 from uav_mujoco.training.curriculum import run_curriculum
 from uav_mujoco.training.recipe import Recipe
@@ -62,7 +63,7 @@ def run_recipe(recipe: Recipe, text: str, run_dir: str | Path, source: str, prog
         record = {"name": recipe.name, "path": source, "sha256": recipe.sha256, "cap_steps": recipe.cap_steps}
         write_bytes_atomic(run_dir / "recipe.json", json.dumps(record, indent=2).encode())
         write_bytes_atomic(stored, text.encode())
-    init_from: str | None = None
+    init_from = str(POLICIES_DIR / recipe.start_from) if recipe.start_from else None
     for k, phase in enumerate(recipe.phases):
         config = recipe.run_config(k, init_from)
         folder = phase_dir(run_dir, recipe, k)
@@ -108,6 +109,7 @@ def policy_record(recipe: Recipe, run_dir: Path, source: str) -> dict:
         "recipe_sha256": recipe.sha256,
         "cap_steps": recipe.cap_steps,
         "trained_by": f"python training/run_curriculum.py --recipe {source}",
+        **({"start_from": _start_record(recipe.start_from)} if recipe.start_from else {}),
         **git_state(),
         "packages": package_versions(),
         "seed": recipe.seed,
@@ -117,6 +119,12 @@ def policy_record(recipe: Recipe, run_dir: Path, source: str) -> dict:
         "phases": phases,
         "preset": preset.to_dict(),
     }
+
+
+def _start_record(name: str) -> dict:
+    """What a recipe's starting policy was: its name and what its own policy.json says made it."""
+    meta = json.loads((POLICIES_DIR / name / "policy.json").read_text())
+    return {"policy": name, **{k: meta[k] for k in ("recipe", "recipe_sha256", "git_commit") if k in meta}}
 
 
 def package_versions() -> dict[str, str]:

@@ -13,6 +13,7 @@ from uav_mujoco.agents.seeds import check_training_seed
 from uav_mujoco.env.config import PERMUTATIONS
 from uav_mujoco.env.mixture import mixture_parts
 from uav_mujoco.errors import ConfigError
+from uav_mujoco.scene.config import MAX_UAVS
 from uav_mujoco.training import threads
 from uav_mujoco.training.run_state import RunFolderError
 
@@ -45,6 +46,10 @@ class RunConfig:
     init_from: str | None = None
     """A saved model (zip or policy folder) whose weights start the first stage instead of new ones: a
     rehearsal stage (``perm2+perm6``) after a finished curriculum, or a curriculum continued elsewhere."""
+    uavs: int = 1
+    """UAVs in each training arena. Above 1 a stage trains in one multi-UAV arena whose every UAV is a slot
+    of the vector env (parameter sharing, ``agents/swarm_vec_env.py``; ``n_envs`` is then unused) and its
+    evaluations fly that many UAVs (per-UAV figures); a mixture stage cannot."""
     torch_threads: int | str = 1
     """Torch's CPU threads for the whole run. A fixed count makes the run a function of its config and seed
     (floating-point sums depend on the thread count); ``"auto"`` follows the machine's load
@@ -78,6 +83,14 @@ class RunConfig:
             if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
                 raise ConfigError(f"algorithm_steps[{a!r}]={steps!r} is invalid: must be an integer >= 1")
         check_training_seed(self.seed)
+        if isinstance(self.uavs, bool) or not isinstance(self.uavs, int) or not 1 <= self.uavs <= MAX_UAVS:
+            raise ConfigError(f"uavs={self.uavs!r} is invalid: must be an integer from 1 to {MAX_UAVS}")
+        if self.uavs > 1:
+            for s in self.stages:
+                if "+" in s:
+                    raise ConfigError(
+                        f"stage={s!r} is invalid with uavs={self.uavs}: a multi-UAV stage flies one permutation"
+                    )
         try:
             threads.parse_threads(str(self.torch_threads))
         except ValueError as error:

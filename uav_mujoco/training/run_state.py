@@ -42,7 +42,10 @@ EVAL_COLUMNS = [
     "spl",
     "mean_return",
     "mean_steps",
+    "uav_collision_rate",
 ]
+"""eval.csv's columns; ``uav_collision_rate`` is filled by multi-UAV stages only (``RunConfig.uavs`` > 1),
+whose figures are per UAV."""
 STATE_VERSION = 2
 KEEP_POINTS = 2
 
