@@ -124,3 +124,22 @@ def test_bad_uav_counts_are_config_errors_naming_the_field_before_any_scene_is_b
         env = parallel_env("perm1", n_uavs=2)
         env.reset(seed=0)
         env.step({"uav_0": HOVER})
+
+
+def test_an_ended_uav_respawns_apart_from_the_others_and_flies_again():
+    env = parallel_env("perm6", n_uavs=4, algorithm="dqn")
+    env.reset(seed=6)
+    centre = env.episodes[0].goal
+    env.place_uav(0, centre - [0.5, 0.0, 0.0])
+    _, _, terminated, _, infos = env.step(dict.fromkeys(env.agents, HOVER) | {"uav_0": RIGHT})
+    assert terminated["uav_0"] and "uav_0" not in env.agents
+    with pytest.raises(ValueError, match="uav_1.*still flying"):
+        env.respawn("uav_1")
+    obs, info = env.respawn("uav_0")
+    assert "uav_0" in env.agents and info["steps"] == 0 and info["path_length"] == 0.0
+    others = [p for j in (1, 2, 3) for p in (env.position(j), env.episodes[j].goal)]
+    start, goal = env.position(0), env.episodes[0].goal
+    assert min(np.linalg.norm(np.array(others) - start, axis=1)) >= env.config.scene.uav_spacing - 1e-9
+    assert np.allclose(obs["goal"], goal - start, atol=1e-5) and env.outcomes[0] == "flying"
+    _, _, _, _, infos = env.step(dict.fromkeys(env.agents, HOVER))
+    assert infos["uav_0"]["steps"] == 1 and infos["uav_1"]["steps"] == 2

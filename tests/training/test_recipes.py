@@ -16,6 +16,7 @@ pytest.importorskip("stable_baselines3")
 
 from uav_mujoco.agents import seeds  # noqa: E402
 from uav_mujoco.errors import ConfigError  # noqa: E402
+from uav_mujoco.training import recipe as recipe_module  # noqa: E402
 from uav_mujoco.training.recipe import load_recipe, parse_recipe  # noqa: E402
 from uav_mujoco.training.run_config import RunConfig  # noqa: E402
 
@@ -86,6 +87,15 @@ def test_every_committed_recipe_loads_with_all_its_phases_checked():
         (MINIMAL.replace('algorithm = "dqn"', 'algorithm = "dqn"\nseed = 5000000'), "seed=5000000 is invalid"),
         (MINIMAL.replace('algorithm = "dqn"', 'algorithm = "dqn"\ntorch_threads = 0'), "torch_threads=0 is invalid"),
         ("algorithm = [", "recipe 'r' is not valid TOML"),
+        (MINIMAL + "uavs = 0\n", "recipe 'r' phase 'curriculum': uavs=0 is invalid: must be an integer from 1 to 64"),
+        (
+            MINIMAL.replace('"perm1"', '"perm2+perm6"') + "uavs = 4\n",
+            "stage='perm2+perm6' is invalid with uavs=4: a multi-UAV stage flies one permutation",
+        ),
+        (
+            MINIMAL.replace('algorithm = "dqn"', 'algorithm = "dqn"\nstart_from = "ppo"'),
+            "start_from='ppo' is invalid: a dqn recipe starts from the committed dqn policy",
+        ),
     ],
 )
 def test_bad_recipes_are_refused_naming_the_key_before_anything_trains(text, message):
@@ -147,6 +157,25 @@ def test_a_recipe_runs_end_to_end_shortened_and_its_policy_loads_with_its_env(tm
     again = _cli("--resume", str(run), "--no-progress", cwd=tmp_path)
     assert again.returncode == 0, again.stderr[-2000:]
     assert "start:" not in again.stdout  # every phase complete: nothing trains again
+
+
+def test_the_multi_uav_recipe_runs_shortened_from_the_committed_dqn_with_per_uav_evaluations(tmp_path):
+    from uav_mujoco.agents.pretrained import load_policy
+    from uav_mujoco.training.run_state import load_rows
+
+    run = _smoke("multi", tmp_path, cap=100)
+    meta = json.loads((run / "policy" / "policy.json").read_text())
+    assert meta["recipe"] == "training/recipes/multi.toml" and meta["algorithm"] == "dqn"
+    assert meta["start_from"]["policy"] == "dqn" and meta["start_from"]["recipe"] == "training/recipes/dqn.toml"
+    committed = json.loads((ROOT / "results" / "policies" / "dqn" / "policy.json").read_text())
+    assert meta["timesteps"] > committed["timesteps"]  # it continued the committed model's steps
+    assert not [s for s in _strings(meta) if s.startswith("/") or "tmp" in s.split("/")], "machine paths"
+    rows = load_rows(run / "phase1_swarm" / "dqn" / "eval.csv")
+    assert rows and all(r["uav_collision_rate"] != "" for r in rows)  # per-UAV rows of 4-UAV arenas
+    assert all(float(r["episodes"]) == recipe_module.SMOKE_EVAL_EPISODES for r in rows)
+    swarm = load_policy(run / "policy").make_swarm("perm6", 4)
+    observations, _ = swarm.reset(seed=1)
+    assert set(observations) == {"uav_0", "uav_1", "uav_2", "uav_3"}
 
 
 @pytest.mark.slow
