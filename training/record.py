@@ -5,12 +5,15 @@
     python training/record.py --model results/policies/ppo --permutation perm6 --episodes 4 --grid
     python training/record.py --model results/policies/dqn --compare astar --permutation perm4
     python training/record.py --policy random --camera overview --fps 0        # one frame per step
+    python training/record.py --model dqn --permutation perm6 --uavs 4 --gif  # 4 UAVs, one shared policy
 
 Writes into OUT (--out-dir, default outputs/videos/, git-ignored): OUT/<name>_ep<i>.mp4 per episode
 (and OUT/<name>_ep<i>.gif with --gif) and OUT/<name>_sheet.png, a contact sheet; with --grid, the
 episodes as one grid video OUT/<name>_grid.mp4 instead; with --compare, the two policies side by side on
 the same seeds, OUT/<name>_vs_<other>_ep<i>.mp4. Frames come from the physics states inside each step
-at --fps frames per simulated second (default 25), so the video plays in real time.
+at --fps frames per simulated second (default 25), so the video plays in real time. With --uavs N, N
+UAVs fly one arena (the model shared by all, or the baseline greedy / local-astar for each) seen from the
+overview camera, each with its own trail and goal in its colour: OUT/<name>_uavs<N>_ep<i>.mp4.
 """
 
 from __future__ import annotations
@@ -53,6 +56,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--no-voxels", action="store_true", help="do not draw the local voxel map")
     p.add_argument("--wire-voxels", action="store_true", help="draw static voxels as outlines (faster)")
     p.add_argument("--gif", action="store_true", help="also write a gif of each video")
+    p.add_argument(
+        "--uavs",
+        type=int,
+        default=1,
+        help="UAVs in one arena (above 1: the multi-UAV env, the overview camera, a trail and goal per UAV)",
+    )
     p.add_argument("--out-dir", type=Path, default=VIDEOS, help=f"output folder (default: {VIDEOS}/)")
     p.add_argument("--name", default=None, help="file name stem (default: from the policy and permutation)")
     return p
@@ -90,6 +99,9 @@ def main(argv: list[str] | None = None) -> int:
         p.error(f"--width/--height={args.width}x{args.height} is invalid: each must be in [16, 4096]")
     if not args.fps >= 0 or args.fps > 1000:
         p.error(f"--fps={args.fps} is invalid: must be in [0, 1000] (0: one frame per env step)")
+
+    if args.uavs != 1:
+        return record_swarm(p, args)
 
     from uav_mujoco.env.policies import outcome
     from uav_mujoco.gl import RenderingUnavailable
@@ -141,6 +153,64 @@ def main(argv: list[str] | None = None) -> int:
             print(write_video(frames, args.out_dir / f"{stem}.gif", rate), flush=True)
     print(contact_sheet([f for stem, frames in outputs for f in frames], args.out_dir / f"{name}_sheet.png"))
     return 0
+
+
+def record_swarm(p: argparse.ArgumentParser, args: argparse.Namespace) -> int:
+    """--uavs N: every episode of N UAVs in one arena as a video, a contact sheet of them all."""
+    from uav_mujoco.scene.config import MAX_UAVS
+
+    if not 2 <= args.uavs <= MAX_UAVS:
+        p.error(f"--uavs={args.uavs} is invalid: must be from 1 to {MAX_UAVS}")
+    if args.compare is not None or args.grid:
+        p.error("--uavs records one policy's episodes: leave out --compare and --grid")
+    if args.model is None and args.policy not in ("greedy", "local-astar"):
+        p.error(f"--policy={args.policy!r} is invalid with --uavs: give --model, or --policy greedy or local-astar")
+    from uav_mujoco.errors import ConfigError
+    from uav_mujoco.gl import RenderingUnavailable
+    from uav_mujoco.render.swarm_video import SwarmRenderer, outcome_counts, play_swarm
+    from uav_mujoco.render.videos import contact_sheet, video_fps, write_video
+
+    try:
+        env, act, policy_name = _swarm(args)
+    except (ConfigError, ValueError) as error:
+        p.error(str(error))
+    fps = args.fps or None
+    name = args.name or f"{policy_name}_{args.permutation}_uavs{args.uavs}"
+    written: list = []
+    try:
+        with SwarmRenderer(env, args.width, args.height) as renderer:
+            for i in range(args.episodes):
+                label = None if args.no_caption else f"{policy_name} x{args.uavs} | {args.permutation}"
+                frames, outcomes = play_swarm(env, act, renderer, args.seed + i, fps=fps, label=label, hold=0.5)
+                print(f"{policy_name} episode {i} (seed {args.seed + i}): {outcome_counts(outcomes)}", flush=True)
+                rate = video_fps(env.config, fps)
+                print(write_video(frames, args.out_dir / f"{name}_ep{i}.mp4", rate), flush=True)
+                if args.gif:
+                    print(write_video(frames, args.out_dir / f"{name}_ep{i}.gif", rate), flush=True)
+                written += frames
+    except RenderingUnavailable as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    finally:
+        env.close()
+    print(contact_sheet(written, args.out_dir / f"{name}_sheet.png"))
+    return 0
+
+
+def _swarm(args: argparse.Namespace):
+    """(multi-UAV env, swarm policy, name) of --model (shared by every UAV) or of a baseline per UAV."""
+    from uav_mujoco.multi import MultiUavEnv
+    from uav_mujoco.multi.evaluation import per_uav, shared_policy
+
+    if args.model is not None:
+        from uav_mujoco.agents.pretrained import load_policy
+
+        policy = load_policy(args.model)
+        return policy.make_swarm(args.permutation, args.uavs), shared_policy(policy.predict), policy.name
+    from uav_mujoco.env.baselines import make_baseline
+
+    env = MultiUavEnv(permutation=args.permutation, n_uavs=args.uavs)
+    return env, per_uav(make_baseline(args.policy, env, seed=args.seed)), args.policy
 
 
 if __name__ == "__main__":

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import mujoco
@@ -93,20 +94,38 @@ def mover_spec() -> mujoco.MjSpec:
 
 
 def scene_spec(config: SceneConfig, seed: int, target_distance: float | None = None) -> mujoco.MjSpec:
-    """A built scene's spec with a 'start' keyframe placing the UAV at a sampled start point."""
+    """A built scene's spec with a 'start' keyframe placing every UAV (``config.n_uavs``) at a sampled start
+    point, its goal marker at its goal."""
     rng = np.random.default_rng(seed)
     scene = build_scene(config, rng)
     start = scene.movers.reset()
-    episode = sample_episode(scene, rng, target_distance or 4.0, 0.25, 0.5, avoid=start, avoid_radius=1.5)
+    episodes: list = []
+    for _ in range(config.n_uavs):
+        taken = [p for e in episodes for p in (e.start, e.goal)]
+        episodes.append(
+            sample_episode(
+                scene,
+                rng,
+                target_distance or 4.0,
+                0.25,
+                0.5,
+                avoid=start,
+                avoid_radius=1.5,
+                apart=taken,
+                apart_radius=config.uav_spacing,
+            )  # fmt: skip
+        )
     spec = scene.spec
-    spec.body("goal").pos = episode.goal.tolist()
-    spec.add_key(name="start", qpos=episode.start.tolist(), mpos=_mocap_positions(scene, episode))
+    spec.body("goal").pos = episodes[0].goal.tolist()
+    qpos = np.concatenate([e.start - scene.uav_origin_of[i] for i, e in enumerate(episodes)])
+    spec.add_key(name="start", qpos=qpos.tolist(), mpos=_mocap_positions(scene, episodes))
     return spec
 
 
-def _mocap_positions(scene, episode) -> list[float]:
+def _mocap_positions(scene, episodes) -> list[float]:
     mpos = np.zeros((scene.model.nmocap, 3))
-    mpos[scene.goal_mocap] = episode.goal
+    for i, episode in enumerate(episodes):
+        mpos[scene.goal_mocap_of[i]] = episode.goal
     if len(scene.mover_mocap):
         mpos[scene.mover_mocap] = scene.movers.reset()
     return mpos.ravel().tolist()
@@ -136,6 +155,13 @@ def _parser() -> argparse.ArgumentParser:
     what.add_argument("--assets", action="store_true", help="regenerate the committed assets/ folder")
     p.add_argument("--movers", type=int, default=0, help="moving drones (with --kind)")
     p.add_argument("--seed", type=int, default=0, help="layout seed")
+    p.add_argument(
+        "--uavs",
+        type=int,
+        default=1,
+        help="learning UAVs in the scene (with --permutation or --kind): UAV i's body, joints and actuators are "
+        "uav_i, uav_i_x, uav_i_vx (UAV 0's: uav, uav_x, uav_vx)",
+    )
     p.add_argument("--out", type=Path, help="output folder (all but --assets)")
     return p
 
@@ -154,11 +180,12 @@ def main(argv: list[str] | None = None) -> int:
             written = [write_spec(mover_spec(), args.out, "mover")]
         elif args.permutation:
             env_cfg = permutation_config(args.permutation)
-            written = [write_spec(scene_spec(env_cfg.scene, args.seed, env_cfg.target_distance), args.out, "scene")]
+            scene = replace(env_cfg.scene, n_uavs=args.uavs)
+            written = [write_spec(scene_spec(scene, args.seed, env_cfg.target_distance), args.out, "scene")]
         else:
             if args.movers < 0:
                 parser.error(f"--movers={args.movers} is invalid: must be >= 0")
-            cfg = SceneConfig(kind=args.kind, n_movers=args.movers)
+            cfg = SceneConfig(kind=args.kind, n_movers=args.movers, n_uavs=args.uavs)
             written = [write_spec(scene_spec(cfg, args.seed), args.out, "scene")]
     except ConfigError as error:
         parser.error(str(error))

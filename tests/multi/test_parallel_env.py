@@ -143,3 +143,24 @@ def test_an_ended_uav_respawns_apart_from_the_others_and_flies_again():
     assert np.allclose(obs["goal"], goal - start, atol=1e-5) and env.outcomes[0] == "flying"
     _, _, _, _, infos = env.step(dict.fromkeys(env.agents, HOVER))
     assert infos["uav_0"]["steps"] == 1 and infos["uav_1"]["steps"] == 2
+
+
+def test_an_exported_multi_uav_scene_loads_and_steps_cleanly_with_actuators_named_by_index(tmp_path):
+    import mujoco
+
+    from uav_mujoco.export import main as export_main
+
+    assert export_main(["--permutation", "perm6", "--uavs", "4", "--seed", "2", "--out", str(tmp_path)]) == 0
+    model = mujoco.MjModel.from_xml_path(str(tmp_path / "scene.xml"))
+    names = [model.actuator(i).name for i in range(model.nu)]
+    assert names == ["uav_vx", "uav_vy", "uav_vz"] + [f"uav_{i}_v{a}" for i in (1, 2, 3) for a in "xyz"]
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    mujoco.mj_forward(model, data)
+    bodies = [model.body("uav" if i == 0 else f"uav_{i}").id for i in range(4)]
+    starts = data.xpos[bodies]
+    gaps = np.linalg.norm(starts[:, None] - starts[None], axis=2)[np.triu_indices(4, 1)]
+    assert gaps.min() >= 1.0 and np.all(np.abs(starts[:, :2]) < 5.0)  # inside the arena, apart
+    while data.time < 1.0:
+        mujoco.mj_step(model, data)
+    assert not any(w.number for w in data.warning) and data.ncon == 0

@@ -18,7 +18,7 @@ seed, step for step.
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Any
+from typing import Any, Callable
 
 import gymnasium as gym
 import mujoco
@@ -104,7 +104,7 @@ class MultiUavEnv(ParallelEnv):
         self._renderer: mujoco.Renderer | None = None
         self._render_model: mujoco.MjModel | None = None
         self._np_random: np.random.Generator | None = None
-        self.on_substep = None
+        self.on_substep: Callable[[], None] | None = None
         """Called after every physics substep inside ``step`` (a renderer grabbing smooth frames)."""
 
     # -- spaces --------------------------------------------------------------------------------------
@@ -197,6 +197,11 @@ class MultiUavEnv(ParallelEnv):
         self._mover_every = max(1, int(round(MOVER_UPDATE / dt)))
         self._uav_of_geom = np.full(scene.model.ngeom, -1, dtype=int)
         self._uav_of_geom[scene.uav_geoms] = np.arange(self.n_uavs)
+
+    @property
+    def steps_taken(self) -> int:
+        """Control steps since the reset (the longest any UAV has flown in its current episode)."""
+        return int(self._steps.max()) if len(self.episodes) else 0
 
     def position(self, index: int) -> np.ndarray:
         """UAV ``index``'s centre in world coordinates (m)."""

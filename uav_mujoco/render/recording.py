@@ -144,11 +144,11 @@ class RolloutRenderer:
             self._draw_voxels(scene)
         if o.astar and env.episode is not None:
             points = env.scene.grid.centre_of(np.asarray(env.episode.path))
-            self._draw_polyline(scene, points, 0.025, _PATH_RGBA)
+            draw_polyline(scene, points, 0.025, _PATH_RGBA)
         if o.trail and len(self._trail) > 1:
-            self._draw_polyline(scene, np.asarray(self._trail), 0.03, _TRAIL_RGBA)
+            draw_polyline(scene, np.asarray(self._trail), 0.03, _TRAIL_RGBA)
         if o.goal and env.episode is not None:
-            self._add(
+            add_geom(
                 scene, mujoco.mjtGeom.mjGEOM_SPHERE, [env.config.goal_epsilon, 0, 0], env.episode.goal, _EYE, _GOAL_RGBA
             )
 
@@ -208,34 +208,11 @@ class RolloutRenderer:
             self.hidden_boxes, boxes = len(boxes) - len(shown), shown
         for centre, half, mover in boxes:
             if mover:
-                self._add(scene, mujoco.mjtGeom.mjGEOM_BOX, half, centre, _EYE, _MOVER_RGBA)
+                add_geom(scene, mujoco.mjtGeom.mjGEOM_BOX, half, centre, _EYE, _MOVER_RGBA)
             elif wire:
-                self._add(scene, mujoco.mjtGeom.mjGEOM_LINEBOX, half, centre, _EYE, _WIRE_RGBA)
+                add_geom(scene, mujoco.mjtGeom.mjGEOM_LINEBOX, half, centre, _EYE, _WIRE_RGBA)
             else:
-                self._add(scene, mujoco.mjtGeom.mjGEOM_BOX, half, centre, _EYE, _STATIC_RGBA)
-
-    def _draw_polyline(self, scene: mujoco.MjvScene, points: np.ndarray, width: float, rgba) -> None:
-        for a, b in zip(points[:-1], points[1:]):
-            if scene.ngeom >= scene.maxgeom or np.linalg.norm(b - a) < 1e-6:
-                continue
-            geom = scene.geoms[scene.ngeom]
-            mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), _EYE, rgba)
-            mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, width, a, b)
-            scene.ngeom += 1
-
-    @staticmethod
-    def _add(scene: mujoco.MjvScene, kind, size, pos, mat, rgba) -> None:
-        if scene.ngeom >= scene.maxgeom:
-            return
-        mujoco.mjv_initGeom(
-            scene.geoms[scene.ngeom],
-            kind,
-            np.asarray(size, float),
-            np.asarray(pos, float),
-            np.asarray(mat, float),
-            np.asarray(rgba, np.float32),
-        )
-        scene.ngeom += 1
+                add_geom(scene, mujoco.mjtGeom.mjGEOM_BOX, half, centre, _EYE, _STATIC_RGBA)
 
     def close(self) -> None:
         if self._renderer is not None:
@@ -248,6 +225,32 @@ class RolloutRenderer:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def draw_polyline(scene: mujoco.MjvScene, points: np.ndarray, width: float, rgba) -> None:
+    """Capsules along ``points`` (a flown trail, a planned path), as far as the scene has room."""
+    for a, b in zip(points[:-1], points[1:]):
+        if scene.ngeom >= scene.maxgeom or np.linalg.norm(b - a) < 1e-6:
+            continue
+        geom = scene.geoms[scene.ngeom]
+        mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), _EYE, rgba)
+        mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, width, a, b)
+        scene.ngeom += 1
+
+
+def add_geom(scene: mujoco.MjvScene, kind, size, pos, mat, rgba) -> None:
+    """One overlay geom, where the scene has room."""
+    if scene.ngeom >= scene.maxgeom:
+        return
+    mujoco.mjv_initGeom(
+        scene.geoms[scene.ngeom],
+        kind,
+        np.asarray(size, float),
+        np.asarray(pos, float),
+        np.asarray(mat, float),
+        np.asarray(rgba, np.float32),
+    )
+    scene.ngeom += 1
 
 
 _UAV_HALF = 0.2
