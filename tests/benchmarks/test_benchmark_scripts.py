@@ -55,3 +55,14 @@ def test_train_benchmark_ceilings_follow_from_the_measured_shares():
     caps = bench.ceilings({"rate": 150.0, "update_share": 0.75, "env_share": 0.15})
     assert caps == {"ceiling_free_acting": 166.7, "ceiling_updates": 200.0}
     assert bench.ceilings({"rate": 800.0, "update_share": 0.0, "env_share": 0.4}) == {}
+
+
+def test_multi_uav_benchmark_prints_a_row_per_count_and_refuses_bad_counts():
+    bench = ROOT / "benchmarks" / "bench_multi.py"
+    args = ["--uavs", "1,3", "--permutation", "perm1", "--resets", "1", "--steps", "4"]
+    out = subprocess.run([sys.executable, str(bench), *args], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    rows = [line for line in out.stdout.splitlines() if line.startswith("| 1 |") or line.startswith("| 3 |")]
+    assert len(rows) == 2 and all(float(r.split("|")[5].replace(",", "")) > 0 for r in rows)
+    bad = subprocess.run([sys.executable, str(bench), "--uavs", "0"], capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and "--uavs counts" in bad.stderr

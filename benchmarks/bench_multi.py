@@ -1,0 +1,108 @@
+"""What several UAVs in one arena cost: reset and step times of the multi-UAV env for N UAVs, and UAV-steps
+per second with resets included, beside the single-UAV env measured in the same run.
+
+    python benchmarks/bench_multi.py [--uavs 1,2,4,8,16] [--permutation perm6] [--resets 20] [--steps 300]
+
+Random discrete actions for every flying UAV; an episode that has no UAV left is reset (inside the timed
+UAV-steps/s loop). Medians; "per UAV" divides a step's time by the UAVs that flew in it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+
+from common import report, step_times
+
+from uav_mujoco.cli_help import HelpFormatter
+
+
+def measure_multi(permutation: str, n: int, resets: int, steps: int) -> dict[str, float]:
+    import numpy as np
+
+    from uav_mujoco.multi import parallel_env
+
+    env = parallel_env(permutation, n_uavs=n, algorithm="dqn")
+    env.reset(seed=0)  # kernels compile or load here
+    times = []
+    for i in range(resets):
+        t = time.perf_counter()
+        env.reset(seed=1 + i)
+        times.append(time.perf_counter() - t)
+    rng = np.random.default_rng(0)
+    step_ms, per_uav_ms, uav_steps = [], [], 0
+    env.reset(seed=100)
+    start = time.perf_counter()
+    for _ in range(steps):
+        if not env.agents:
+            env.reset()
+        flying = list(env.agents)
+        t = time.perf_counter()
+        env.step({a: int(rng.integers(27)) for a in flying})
+        elapsed = time.perf_counter() - t
+        step_ms.append(1e3 * elapsed)
+        per_uav_ms.append(1e3 * elapsed / len(flying))
+        uav_steps += len(flying)
+    total = time.perf_counter() - start
+    env.close()
+    return {
+        "reset ms": 1e3 * statistics.median(times),
+        "step ms": statistics.median(step_ms),
+        "step ms per UAV": statistics.median(per_uav_ms),
+        "UAV-steps/s": uav_steps / total,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="bench_multi.py", description=__doc__, formatter_class=HelpFormatter)
+    p.add_argument("--uavs", default="1,2,4,8,16", help="comma-separated UAV counts")
+    p.add_argument(
+        "--permutation",
+        default="perm6",
+        choices=("perm1", "perm2", "perm3", "perm4", "perm5", "perm6", "complex"),
+        help="the scene",
+    )
+    p.add_argument("--resets", type=int, default=20, help="timed resets per count")
+    p.add_argument("--steps", type=int, default=300, help="timed env steps per count")
+    args = p.parse_args(argv)
+    try:
+        counts = [int(v) for v in args.uavs.split(",") if v.strip()]
+    except ValueError:
+        p.error(f"--uavs={args.uavs!r} is invalid: give comma-separated integers")
+    if not counts or min(counts) < 1 or args.resets < 1 or args.steps < 1:
+        p.error("--uavs counts, --resets and --steps must be integers >= 1")
+    import gymnasium as gym
+
+    import uav_mujoco
+
+    single = gym.make(uav_mujoco.ENV_IDS[args.permutation], algorithm="dqn")
+    single.reset(seed=0)
+    resets = []
+    for i in range(args.resets):
+        t = time.perf_counter()
+        single.reset(seed=1 + i)
+        resets.append(time.perf_counter() - t)
+    single.action_space.seed(0)
+    reference = {
+        "reset ms": 1e3 * statistics.median(resets),
+        "step ms": 1e3 * statistics.median(step_times(single, args.steps)),
+    }
+    single.close()
+    report(f"single-UAV env, {args.permutation}", reference)
+    print("| UAVs | reset ms | step ms | step ms per UAV | UAV-steps/s | per-UAV step / single-UAV step |")
+    print("| --- | --- | --- | --- | --- | --- |")
+    for n in counts:
+        row = measure_multi(args.permutation, n, args.resets, args.steps)
+        ratio = row["step ms per UAV"] / reference["step ms"]
+        print(
+            f"| {n} | {row['reset ms']:.2f} | {row['step ms']:.2f} | {row['step ms per UAV']:.2f} | "
+            f"{row['UAV-steps/s']:,.0f} | {ratio:.2f} |",
+            flush=True,
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
