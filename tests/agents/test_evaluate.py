@@ -178,8 +178,12 @@ CLIS = {"evaluate": evaluate_cli.parse_args, "probe": probe_cli.main}
         (
             "evaluate",
             ["--model", "no/such/model.zip"],
-            "--model='no/such/model.zip' is invalid: give ppo, dqn, ddpg or an existing policy folder or zip",
+            "--model='no/such/model.zip' is invalid: give ppo, dqn, ddpg, multi or an existing policy folder or zip",
         ),
+        ("evaluate", ["--baselines", "greedy", "--uavs", "0"], "--uavs='0' is invalid: every count must be from 1"),
+        ("evaluate", ["--baselines", "greedy", "--uavs", "two"], "--uavs='two' is invalid: give comma-separated"),
+        ("evaluate", ["--baselines", "astar", "--uavs", "2"], "--uavs takes the baselines greedy and local-astar"),
+        ("evaluate", ["--baselines", "greedy", "--uavs", "2", "--shield"], "has no --failures or --shield"),
         ("probe", ["--model", "m", "--episodes", "0"], "--episodes=0 is invalid: must be >= 1"),
         ("probe", ["--model", "m", "--tail", "1"], "--tail=1 is invalid: must be >= 2"),
         ("probe", ["--model", "m", "--permutation", "perm9"], "invalid choice: 'perm9'"),
@@ -191,6 +195,32 @@ def test_bad_arguments_are_refused_with_the_valid_values(cli, argv, message, cap
         CLIS[cli](argv)
     assert exit_info.value.code == 2
     assert message in capsys.readouterr().err
+
+
+def test_evaluate_with_uavs_reports_per_uav_rows_with_the_uav_collision_rate(tmp_path):
+    out = tmp_path / "swarm"
+    argv = ["--baselines", "greedy,local-astar", "--permutations", "perm1", "--uavs", "1,3", "--episodes", "2"]
+    assert evaluate_cli.main([*argv, "--out", str(out)]) == 0
+    rows = json.loads(out.with_suffix(".json").read_text())["rows"]
+    assert [(r["policy"], r["n_uavs"], r["uav_episodes"]) for r in rows] == [
+        ("greedy", 1, 2),
+        ("greedy", 3, 6),
+        ("local-astar", 1, 2),
+        ("local-astar", 3, 6),
+    ]
+    for row in rows:
+        kinds = (
+            "success_rate",
+            "static_collision_rate",
+            "dynamic_collision_rate",
+            "uav_collision_rate",
+            "timeout_rate",
+        )
+        assert sum(row[k] for k in kinds) == pytest.approx(1.0)
+    assert "uav_collision_rate" in out.with_suffix(".csv").read_text().splitlines()[0]
+    single = [r for r in rows if r["n_uavs"] == 1 and r["policy"] == "greedy"][0]
+    one = evaluate(make_baseline("greedy", make_env("perm1")), make_env("perm1"), 2, 5_000_000)
+    assert single["success_rate"] == one.success_rate and single["spl"] == pytest.approx(one.spl)
 
 
 def test_an_unreadable_model_is_a_clear_error(tmp_path, capsys):

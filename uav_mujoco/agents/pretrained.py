@@ -18,6 +18,10 @@ from uav_mujoco.agents.loading import MODEL_FILE, POLICY_FILE, LoadedModel, load
 from uav_mujoco.errors import ConfigError
 
 COMMITTED = ("ppo", "dqn", "ddpg")
+"""The committed single-UAV policies, one per algorithm."""
+SHARED = ("multi",)
+"""The committed shared policies (one model flying every UAV of a multi-UAV arena)."""
+NAMED = (*COMMITTED, *SHARED)
 """The committed policies, by name (``results/policies/<name>``)."""
 POLICIES_DIR = Path(__file__).resolve().parents[2] / "results" / "policies"
 
@@ -66,16 +70,16 @@ class Policy:
 
 def source_error(flag: str, source: str) -> str | None:
     """A CLI's one-line error for a ``flag`` value that is neither a committed name nor an existing path."""
-    if source in COMMITTED or Path(source).exists():
+    if source in NAMED or Path(source).exists():
         return None
-    return f"{flag}={source!r} is invalid: give {', '.join(COMMITTED)} or an existing policy folder or zip"
+    return f"{flag}={source!r} is invalid: give {', '.join(NAMED)} or an existing policy folder or zip"
 
 
 def load_policy(source: str | Path) -> Policy:
-    """A committed policy by name (``"ppo"``, ``"dqn"``, ``"ddpg"``), a policy folder, or a model zip
-    (inside its run folder, or beside a policy.json). ConfigError names what is valid."""
+    """A committed policy by name (``"ppo"``, ``"dqn"``, ``"ddpg"``, the shared ``"multi"``), a policy folder,
+    or a model zip (inside its run folder, or beside a policy.json). ConfigError names what is valid."""
     text = str(source)
-    if text in COMMITTED:
+    if text in NAMED:
         folder = POLICIES_DIR / text
         if not (folder / MODEL_FILE).exists():
             raise ConfigError(
@@ -84,7 +88,7 @@ def load_policy(source: str | Path) -> Policy:
             )
         return Policy(text, load_model(folder))
     path = Path(source)
-    valid = f"one of {', '.join(COMMITTED)} (the committed policies), a policy folder or a model .zip"
+    valid = f"one of {', '.join(NAMED)} (the committed policies), a policy folder or a model .zip"
     if not path.exists():
         raise ConfigError(f"policy={text!r} is invalid: no such policy or file; give {valid}")
     if path.is_dir() and not (path / POLICY_FILE).exists():
