@@ -47,6 +47,7 @@ nav:
   - Home: index.md
   - Getting started: getting-started.md
   - The environment: environment.md
+  - Several UAVs: multi.md
   - Training:
       - Presets, curriculum and run folders: training.md
       - Recipes: recipes.md
