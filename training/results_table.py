@@ -4,7 +4,9 @@
         --permutations all --episodes 300 --split test --out results/evaluation/committed_test
     python training/results_table.py results/evaluation/committed_test.json
 
-One row per policy, one column per permutation: "success [low, high] (SPL)", in the files' order.
+One row per policy, one column per permutation: "success [low, high] (SPL)", in the files' order. Rows of
+``evaluate.py --uavs`` get a column per permutation and UAV count ("perm6 x4"), each cell with the UAV-UAV
+collision rate after the SPL.
 """
 
 from __future__ import annotations
@@ -20,8 +22,9 @@ from uav_mujoco.cli_help import HelpFormatter
 def table(rows: list[dict], labels: dict[str, str] | None = None) -> str:
     labels = labels or {}
     policies = list(dict.fromkeys(r["policy"] for r in rows))
-    scenes = list(dict.fromkeys(r["permutation"] for r in rows))
-    cell = {(r["policy"], r["permutation"]): r for r in rows}
+    scene_of = lambda r: r["permutation"] + (f" x{r['n_uavs']}" if "n_uavs" in r else "")  # noqa: E731
+    scenes = list(dict.fromkeys(scene_of(r) for r in rows))
+    cell = {(r["policy"], scene_of(r)): r for r in rows}
     lines = ["| policy | " + " | ".join(scenes) + " |", "| --- |" + " --- |" * len(scenes)]
     for policy in policies:
         cells = []
@@ -30,6 +33,7 @@ def table(rows: list[dict], labels: dict[str, str] | None = None) -> str:
             cells.append(
                 "" if r is None else
                 f"{r['success_rate']:.2f} [{r['success_ci95_low']:.2f}, {r['success_ci95_high']:.2f}] ({r['spl']:.2f})"
+                + (f" {r['uav_collision_rate']:.3f}" if "uav_collision_rate" in r else "")
             )  # fmt: skip
         lines.append(f"| {labels.get(policy, policy)} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
