@@ -57,13 +57,16 @@ def sample_episode(
     planner: GridPlanner | None = None,
     apart=(),
     apart_radius: float = 0.0,
+    candidates: np.ndarray | None = None,
 ) -> Episode:
     """Draw start and goal voxel centres ``distance`` +- ``tolerance`` apart, both with ``clearance``,
     the start at least ``avoid_radius`` and the goal ``goal_avoid_radius`` from every point of ``avoid``
     (the movers' initial positions), both at least ``apart_radius`` from every point of ``apart`` (the
-    other UAVs' starts and goals), and joined by an A* path."""
+    other UAVs' starts and goals), and joined by an A* path. ``candidates``: ``spawn_candidates(scene,
+    clearance)`` when the caller has it already (several UAVs drawn in one scene)."""
     grid = scene.grid
-    candidates = spawn_candidates(scene, clearance)
+    if candidates is None:
+        candidates = spawn_candidates(scene, clearance)
     cells = np.argwhere(candidates)
     if not len(cells):
         raise LayoutError(f"no free voxel with spawn_clearance={clearance} m in this scene: lower it")

@@ -32,7 +32,7 @@ from uav_mujoco.env.nav_env import MOVER_UPDATE
 from uav_mujoco.env.observation import observation_space, observe, step_info
 from uav_mujoco.env.sensor import VoxelSensor
 from uav_mujoco.env.shield import safe_moves
-from uav_mujoco.env.spawn import Episode, sample_episode
+from uav_mujoco.env.spawn import Episode, sample_episode, spawn_candidates
 from uav_mujoco.gl import fast_render_flags, make_renderer
 from uav_mujoco.lattice.planning import GridPlanner
 from uav_mujoco.scene.build import KIND_DYNAMIC, Scene, build_scene, parking_position
@@ -128,6 +128,7 @@ class MultiUavEnv(ParallelEnv):
         movers_start = scene.movers.reset()
         self.episodes = []
         taken: list[np.ndarray] = []
+        self._candidates = spawn_candidates(scene, cfg.spawn_clearance)  # the same for every UAV of this layout
         for _ in range(self.n_uavs):
             episode = sample_episode(
                 scene,
@@ -141,6 +142,7 @@ class MultiUavEnv(ParallelEnv):
                 planner=self._planner,
                 apart=taken,
                 apart_radius=cfg.scene.uav_spacing,
+                candidates=self._candidates,
             )
             self.episodes.append(episode)
             taken += [episode.start, episode.goal]
@@ -364,6 +366,7 @@ class MultiUavEnv(ParallelEnv):
             planner=self._planner,
             apart=taken,
             apart_radius=cfg.scene.uav_spacing,
+            candidates=self._candidates,
         )
         self.episodes[i] = episode
         self.place_uav(i, episode.start)
