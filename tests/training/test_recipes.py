@@ -342,9 +342,10 @@ def test_load_policy_errors_list_what_is_valid(tmp_path):
 
 
 def test_committed_policy_records_name_their_recipe_and_hold_no_machine_path():
-    for name in COMMITTED:
+    for name in (*COMMITTED, "multi"):
         meta = json.loads((ROOT / "results" / "policies" / name / "policy.json").read_text())
         assert meta["recipe"] == f"training/recipes/{name}.toml"
+        assert meta["recipe_sha256"] == load_recipe(RECIPES / f"{name}.toml").sha256, f"{name}: recipe changed"
         assert not [s for s in _strings(meta) if s.startswith("/") or "/tmp/" in s], name
 
 
