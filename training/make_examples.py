@@ -4,7 +4,8 @@
     python training/make_examples.py --only previews # or: gifs, videos
 
 Previews of the three scene kinds (seed 0, the UAV at the free point nearest the arena's centre) and
-one-episode gifs of the A* follower and of each committed policy in results/policies/, on episode seeds
+one-episode gifs of the A* follower, of each committed policy in results/policies/ and of the shared
+policy flying four UAVs, on episode seeds
 outside training and the trainer's evaluation: smooth (real time), captioned, the outcome on the last
 frame; and for the manual, smooth 25 fps mp4s of each committed policy's episodes (renders/videos/). Every
 other tool writes under outputs/ by default.
@@ -34,6 +35,12 @@ GIFS = (
         for perm in ("perm6", "complex")
     ),
 )
+SWARM_GIFS = (
+    # (name, policy folder, permutation, UAVs, episode seed)
+    ("multi_perm6_uavs4", "results/policies/multi", "perm6", 4, 5_000_003),
+)
+"""Gifs of the shared policy flying several UAVs in one arena (overview camera, a trail per UAV)."""
+SWARM_GIF_SIZE = (320, 240)
 GIF_SIZE = (224, 168)
 GIF_FPS = 8.0
 """Frames per simulated second of the example gifs (real time; fewer than the videos' 25 keeps them small)."""
@@ -84,6 +91,26 @@ def make_gifs(out: Path) -> list[Path]:
     return written
 
 
+def make_swarm_gifs(out: Path) -> list[Path]:
+    from uav_mujoco.agents.pretrained import load_policy
+    from uav_mujoco.multi.evaluation import shared_policy
+    from uav_mujoco.render.swarm_video import SwarmRenderer, outcome_counts, play_swarm
+    from uav_mujoco.render.videos import video_fps, write_video
+
+    written = []
+    for name, source, permutation, n, seed in SWARM_GIFS:
+        policy = load_policy(ROOT / source)
+        env = policy.make_swarm(permutation, n)
+        with SwarmRenderer(env, *SWARM_GIF_SIZE) as renderer:
+            label = f"shared {policy.algorithm} x{n} | {permutation}"
+            frames, outcomes = play_swarm(env, shared_policy(policy.predict), renderer, seed, GIF_FPS, label, hold=1.0)
+        env.close()
+        path = write_video(frames, out / f"{name}.gif", fps=video_fps(env.config, GIF_FPS))
+        print(f"{path}  ({len(frames)} frames, {outcome_counts(outcomes)})", flush=True)
+        written.append(path)
+    return written
+
+
 def make_videos(out: Path) -> list[Path]:
     from uav_mujoco.agents.evaluation import flight, outcome
     from uav_mujoco.render.recording import RolloutRenderer
@@ -112,6 +139,7 @@ def main(argv: list[str] | None = None) -> int:
             print(path, flush=True)
     if args.only in (None, "gifs"):
         make_gifs(args.out)
+        make_swarm_gifs(args.out)
     if args.only in (None, "videos"):
         make_videos(args.out)
     return 0
