@@ -35,11 +35,10 @@ from uav_mujoco.env.shield import safe_moves
 from uav_mujoco.env.spawn import Episode, sample_episode, spawn_candidates
 from uav_mujoco.gl import fast_render_flags, make_renderer
 from uav_mujoco.lattice.planning import GridPlanner
-from uav_mujoco.scene.build import KIND_DYNAMIC, Scene, build_scene, parking_position
+from uav_mujoco.multi.collisions import record_collisions
+from uav_mujoco.scene.build import Scene, build_scene
+from uav_mujoco.scene.fleet import parking_position
 from uav_mujoco.scene.reuse import ReusedModel
-
-COLLISION_PRIORITY = {"none": 0, "static": 1, "dynamic": 2, "uav": 3}
-"""When a UAV touches several things in one substep, the kind reported (a UAV–UAV hit ends the other too)."""
 
 
 def agent_name(index: int) -> str:
@@ -253,7 +252,7 @@ class MultiUavEnv(ParallelEnv):
             if self.on_substep is not None:
                 self.on_substep()
             if data.ncon:
-                crashed = self._collisions(collision, flying)
+                crashed = record_collisions(self.data, self.scene.geom_kind, self._uav_of_geom, collision, flying)
                 for i in crashed:
                     flying.remove(i)
                     ends[i] = self.position(i)
@@ -300,27 +299,6 @@ class MultiUavEnv(ParallelEnv):
             mujoco.mj_kinematics(model, data)
         self.agents = [name for name in self.agents if not (terminations[name] or truncations[name])]
         return observations, rewards_out, terminations, truncations, infos
-
-    def _collisions(self, collision: dict[int, str], flying: list[int]) -> list[int]:
-        """Record this substep's contacts of the ``flying`` UAVs into ``collision`` (the highest kind of
-        ``COLLISION_PRIORITY`` kept) and return those that collided."""
-        data, scene = self.data, self.scene
-        pairs = data.contact.geom[: data.ncon]
-        owner = self._uav_of_geom[pairs]
-        crashed: list[int] = []
-        for (g1, g2), (a, b) in zip(pairs, owner):
-            for me, other_geom, other_uav in ((a, g2, b), (b, g1, a)):
-                if me < 0 or me not in flying:
-                    continue
-                if other_uav >= 0:
-                    kind = "uav"
-                else:
-                    kind = "dynamic" if scene.geom_kind[other_geom] == KIND_DYNAMIC else "static"
-                if COLLISION_PRIORITY[kind] > COLLISION_PRIORITY[collision[me]]:
-                    collision[me] = kind
-                if me not in crashed:
-                    crashed.append(me)
-        return crashed
 
     def _observation(self, index: int) -> dict[str, np.ndarray]:
         goal = self.episodes[index].goal

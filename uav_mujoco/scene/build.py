@@ -21,9 +21,10 @@ from uav_mujoco.lattice.occupancy import collision_geoms, rasterise
 from uav_mujoco.lattice.planning import largest_component
 from uav_mujoco.lattice.regions import box_is_free, summed_volume
 from uav_mujoco.scene.config import SceneConfig
+from uav_mujoco.scene.fleet import add_fleet, fleet_handles
 from uav_mujoco.scene.layout import Primitive, generate_layout
 from uav_mujoco.scene.movers import MoverPlan, MoverSet
-from uav_mujoco.scene.uav_body import UAV_BODY, UAV_COLOURS, add_mover, add_uav, configure_physics, uav_prefix
+from uav_mujoco.scene.uav_body import UAV_BODY, add_mover, add_uav, configure_physics
 
 if TYPE_CHECKING:
     from uav_mujoco.scene.reuse import ReusedModel
@@ -186,29 +187,15 @@ def _handles(config: SceneConfig, model: mujoco.MjModel, layout: list[Primitive]
     geom_kind = np.zeros(model.ngeom, dtype=np.int8)
     geom_kind[static_geoms] = KIND_STATIC
     geom_kind[mover_geoms] = KIND_DYNAMIC
-    prefixes = [uav_prefix(i) for i in range(config.n_uavs)]
-    uav_geoms = np.array([model.geom(f"{p}_collision").id for p in prefixes], dtype=int)
-    geom_kind[uav_geoms] = KIND_UAV
-    joints = [[model.joint(f"{p}_{a}") for a in "xyz"] for p in prefixes]
-    qpos_of = np.array([[int(j.qposadr[0]) for j in row] for row in joints], dtype=int)
-    dof_of = np.array([[int(j.dofadr[0]) for j in row] for row in joints], dtype=int)
-    ctrl_of = np.array([[model.actuator(f"{p}_v{a}").id for a in "xyz"] for p in prefixes], dtype=int)
+    fleet = fleet_handles(config, model)
+    geom_kind[fleet["uav_geoms"]] = KIND_UAV
     return dict(
         elements=elements,
         uav_body=uav_body,
-        uav_geom=int(uav_geoms[0]),
-        uav_qpos=qpos_of[0],
-        uav_dof=dof_of[0],
-        uav_bodies=np.array([model.body(p).id for p in prefixes], dtype=int),
-        uav_geoms=uav_geoms,
-        uav_qpos_of=qpos_of,
-        uav_dof_of=dof_of,
-        uav_ctrl_of=ctrl_of,
-        uav_origin_of=np.array([parking_position(config, i) if i else (0.0, 0.0, 0.0) for i in range(config.n_uavs)]),
-        goal_mocap_of=np.array(
-            [model.body_mocapid[model.body("goal" if i == 0 else f"goal_{i}").id] for i in range(config.n_uavs)],
-            dtype=int,
-        ),
+        uav_geom=int(fleet["uav_geoms"][0]),
+        uav_qpos=fleet["uav_qpos_of"][0],
+        uav_dof=fleet["uav_dof_of"][0],
+        **fleet,
         static_geoms=static_geoms,
         mover_geoms=mover_geoms,
         mover_bodies=mover_bodies,
@@ -239,28 +226,8 @@ def make_spec(config: SceneConfig, layout: list[Primitive]) -> mujoco.MjSpec:
         size=[0.15, 0, 0],
         rgba=[0.9, 0.1, 0.1, 0.8],
     )
-    for i in range(1, config.n_uavs):  # after everything else: a one-UAV scene keeps its model
-        add_uav(spec, config.uav, pos=parking_position(config, i), index=i)
-        marker = spec.worldbody.add_body(name=goal_name(i), mocap=True, pos=list(parking_position(config, i)))
-        marker.add_geom(
-            default=spec.find_default("visual"),
-            name=f"goal_{i}_marker",
-            type=mujoco.mjtGeom.mjGEOM_SPHERE,
-            size=[0.15, 0, 0],
-            rgba=[*UAV_COLOURS[i % len(UAV_COLOURS)], 0.6],
-        )
+    add_fleet(spec, config)
     return spec
-
-
-def goal_name(index: int) -> str:
-    """The mocap body marking UAV ``index``'s goal: ``goal`` for UAV 0, ``goal_1`` ... for the others."""
-    return "goal" if index == 0 else f"goal_{index}"
-
-
-def parking_position(config: SceneConfig, index: int) -> tuple[float, float, float]:
-    """Where UAV ``index`` waits outside the closed arena, apart from every geom (before its episode places
-    it, and after a crash takes it out of the arena)."""
-    return (config.arena_size[0] + 2.0 * index, 0.0, -config.arena_size[2] - 2.0)
 
 
 def _add_arena(spec: mujoco.MjSpec, config: SceneConfig) -> None:
