@@ -14,8 +14,6 @@ import statistics
 import sys
 import time
 
-from common import report, step_times
-
 from uav_mujoco.cli_help import HelpFormatter
 
 
@@ -55,6 +53,41 @@ def measure_multi(permutation: str, n: int, resets: int, steps: int) -> dict[str
     }
 
 
+def measure_single(permutation: str, resets: int, steps: int) -> dict[str, float]:
+    """The same loop on the single-UAV env itself (``UavNavEnv``, no wrappers), for the ratio column."""
+    import numpy as np
+
+    from uav_mujoco.env.nav_env import UavNavEnv
+
+    env = UavNavEnv(permutation=permutation, algorithm="dqn", max_episode_steps=10_000)
+    env.reset(seed=0)
+    times = []
+    for i in range(resets):
+        t = time.perf_counter()
+        env.reset(seed=1 + i)
+        times.append(time.perf_counter() - t)
+    rng = np.random.default_rng(0)
+    step_ms, done, limit = [], False, env.config.max_episode_steps
+    env.reset(seed=100)
+    count = 0
+    start = time.perf_counter()
+    for _ in range(steps):
+        if done:
+            env.reset()
+            count = 0
+        t = time.perf_counter()
+        _, _, done, _, _ = env.step(int(rng.integers(27)))
+        step_ms.append(1e3 * (time.perf_counter() - t))
+        count += 1
+        done = done or count >= limit
+    total = time.perf_counter() - start
+    return {
+        "reset ms": 1e3 * statistics.median(times),
+        "step ms": statistics.median(step_ms),
+        "UAV-steps/s": steps / total,
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="bench_multi.py", description=__doc__, formatter_class=HelpFormatter)
     p.add_argument("--uavs", default="1,2,4,8,16", help="comma-separated UAV counts")
@@ -73,26 +106,14 @@ def main(argv: list[str] | None = None) -> int:
         p.error(f"--uavs={args.uavs!r} is invalid: give comma-separated integers")
     if not counts or min(counts) < 1 or args.resets < 1 or args.steps < 1:
         p.error("--uavs counts, --resets and --steps must be integers >= 1")
-    import gymnasium as gym
-
-    import uav_mujoco
-
-    single = gym.make(uav_mujoco.ENV_IDS[args.permutation], algorithm="dqn")
-    single.reset(seed=0)
-    resets = []
-    for i in range(args.resets):
-        t = time.perf_counter()
-        single.reset(seed=1 + i)
-        resets.append(time.perf_counter() - t)
-    single.action_space.seed(0)
-    reference = {
-        "reset ms": 1e3 * statistics.median(resets),
-        "step ms": 1e3 * statistics.median(step_times(single, args.steps)),
-    }
-    single.close()
-    report(f"single-UAV env, {args.permutation}", reference)
+    reference = measure_single(args.permutation, args.resets, args.steps)
+    print(f"{args.permutation}, medians; the single-UAV env is measured in the same run")
     print("| UAVs | reset ms | step ms | step ms per UAV | UAV-steps/s | per-UAV step / single-UAV step |")
     print("| --- | --- | --- | --- | --- | --- |")
+    print(
+        f"| single-UAV env | {reference['reset ms']:.2f} | {reference['step ms']:.2f} | {reference['step ms']:.2f} | "
+        f"{reference['UAV-steps/s']:,.0f} | 1.00 |"
+    )
     for n in counts:
         row = measure_multi(args.permutation, n, args.resets, args.steps)
         ratio = row["step ms per UAV"] / reference["step ms"]
