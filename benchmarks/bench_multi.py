@@ -17,18 +17,24 @@ import time
 from uav_mujoco.cli_help import HelpFormatter
 
 
+def reset_ms(env, resets: int) -> float:
+    """Median ms of ``resets`` seeded resets, after one that compiles or loads the kernels."""
+    env.reset(seed=0)
+    times = []
+    for i in range(resets):
+        t = time.perf_counter()
+        env.reset(seed=1 + i)
+        times.append(time.perf_counter() - t)
+    return 1e3 * statistics.median(times)
+
+
 def measure_multi(permutation: str, n: int, resets: int, steps: int) -> dict[str, float]:
     import numpy as np
 
     from uav_mujoco.multi import parallel_env
 
     env = parallel_env(permutation, n_uavs=n, algorithm="dqn")
-    env.reset(seed=0)  # kernels compile or load here
-    times = []
-    for i in range(resets):
-        t = time.perf_counter()
-        env.reset(seed=1 + i)
-        times.append(time.perf_counter() - t)
+    reset = reset_ms(env, resets)
     rng = np.random.default_rng(0)
     step_ms, per_uav_ms, uav_steps = [], [], 0
     env.reset(seed=100)
@@ -46,7 +52,7 @@ def measure_multi(permutation: str, n: int, resets: int, steps: int) -> dict[str
     total = time.perf_counter() - start
     env.close()
     return {
-        "reset ms": 1e3 * statistics.median(times),
+        "reset ms": reset,
         "step ms": statistics.median(step_ms),
         "step ms per UAV": statistics.median(per_uav_ms),
         "UAV-steps/s": uav_steps / total,
@@ -60,12 +66,7 @@ def measure_single(permutation: str, resets: int, steps: int) -> dict[str, float
     from uav_mujoco.env.nav_env import UavNavEnv
 
     env = UavNavEnv(permutation=permutation, algorithm="dqn", max_episode_steps=10_000)
-    env.reset(seed=0)
-    times = []
-    for i in range(resets):
-        t = time.perf_counter()
-        env.reset(seed=1 + i)
-        times.append(time.perf_counter() - t)
+    reset = reset_ms(env, resets)
     rng = np.random.default_rng(0)
     step_ms, done, limit = [], False, env.config.max_episode_steps
     env.reset(seed=100)
@@ -81,11 +82,7 @@ def measure_single(permutation: str, resets: int, steps: int) -> dict[str, float
         count += 1
         done = done or count >= limit
     total = time.perf_counter() - start
-    return {
-        "reset ms": 1e3 * statistics.median(times),
-        "step ms": statistics.median(step_ms),
-        "UAV-steps/s": steps / total,
-    }
+    return {"reset ms": reset, "step ms": statistics.median(step_ms), "UAV-steps/s": steps / total}
 
 
 def main(argv: list[str] | None = None) -> int:
