@@ -216,6 +216,20 @@ def permutation_config(name: str, algorithm: str | None = None, **overrides) -> 
     return EnvConfig(**base)
 
 
+def constructor_config(
+    config: EnvConfig | None, permutation: str | None, algorithm: str | None, overrides: dict, where: str
+) -> EnvConfig:
+    """The EnvConfig an env constructor was given: ``config`` itself (with ``overrides``), or the one of
+    ``permutation`` (default perm1) and ``algorithm`` with ``overrides``; not both (``preset=`` accepted for
+    ``algorithm=``)."""
+    algorithm = algorithm_argument(algorithm, overrides)
+    if config is not None and (permutation is not None or algorithm is not None):
+        raise ValueError("give either config or permutation/algorithm, not both")
+    if config is None:
+        return permutation_config(permutation or "perm1", algorithm, **overrides)
+    return replace(config, **env_overrides(overrides, where)) if overrides else config
+
+
 def algorithm_argument(algorithm: str | None, overrides: dict) -> str | None:
     """The ``algorithm=`` of an env constructor, taking the older keyword ``preset=`` from ``overrides``
     (with a DeprecationWarning); checked against the algorithms."""

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
 from typing import Any, Callable
 
 import gymnasium as gym
@@ -11,7 +10,7 @@ import numpy as np
 
 from uav_mujoco.env import rewards
 from uav_mujoco.env.actions import ActionMode, action_space, make_action_mode
-from uav_mujoco.env.config import PERMUTATIONS, EnvConfig, algorithm_argument, env_overrides, permutation_config
+from uav_mujoco.env.config import PERMUTATIONS, EnvConfig, algorithm_argument, constructor_config, permutation_config
 from uav_mujoco.env.mixture import MixedPermutationEnv, is_mixture, mixture_parts
 from uav_mujoco.env.observation import observation_space, observe, step_info
 from uav_mujoco.env.sensor import VoxelSensor
@@ -42,13 +41,7 @@ class UavNavEnv(gym.Env):
         algorithm: str | None = None,
         **overrides: Any,
     ):
-        algorithm = algorithm_argument(algorithm, overrides)
-        if config is not None and (permutation is not None or algorithm is not None):
-            raise ValueError("give either config or permutation/algorithm, not both")
-        if config is None:
-            config = permutation_config(permutation or "perm1", algorithm, **overrides)
-        elif overrides:
-            config = replace(config, **env_overrides(overrides, "UavNavEnv"))
+        config = constructor_config(config, permutation, algorithm, overrides, "UavNavEnv")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode={render_mode!r} is invalid: must be None or 'rgb_array'")
         self.config = config

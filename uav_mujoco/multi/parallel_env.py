@@ -27,7 +27,7 @@ from pettingzoo import ParallelEnv
 
 from uav_mujoco.env import rewards
 from uav_mujoco.env.actions import ActionMode, action_space, make_action_mode
-from uav_mujoco.env.config import EnvConfig, algorithm_argument, env_overrides, permutation_config
+from uav_mujoco.env.config import EnvConfig, constructor_config
 from uav_mujoco.env.nav_env import MOVER_UPDATE
 from uav_mujoco.env.observation import observation_space, observe, step_info
 from uav_mujoco.env.sensor import VoxelSensor
@@ -53,12 +53,7 @@ class MultiUavEnv(ParallelEnv):
     Agents are ``uav_0`` ... ``uav_{N-1}``; the episode of every agent is
     truncated after ``config.max_episode_steps`` steps."""
 
-    metadata = {
-        "name": "uav_mujoco_multi_v0",
-        "render_modes": ["rgb_array"],
-        "render_fps": 5,
-        "is_parallelizable": True,
-    }
+    metadata = {"name": "uav_mujoco_multi_v0", "render_modes": ["rgb_array"], "render_fps": 5}
 
     def __init__(
         self,
@@ -70,13 +65,7 @@ class MultiUavEnv(ParallelEnv):
         algorithm: str | None = None,
         **overrides: Any,
     ):
-        algorithm = algorithm_argument(algorithm, overrides)
-        if config is not None and (permutation is not None or algorithm is not None):
-            raise ValueError("give either config or permutation/algorithm, not both")
-        if config is None:
-            config = permutation_config(permutation or "perm1", algorithm, **overrides)
-        elif overrides:
-            config = replace(config, **env_overrides(overrides, "MultiUavEnv"))
+        config = constructor_config(config, permutation, algorithm, overrides, "MultiUavEnv")
         scene_fields: dict[str, Any] = {
             k: v for k, v in (("n_uavs", n_uavs), ("uav_spacing", uav_spacing)) if v is not None
         }
