@@ -118,20 +118,8 @@ class MultiUavEnv(ParallelEnv):
         taken: list[np.ndarray] = []
         self._candidates = spawn_candidates(scene, cfg.spawn_clearance)  # the same for every UAV of this layout
         for _ in range(self.n_uavs):
-            episode = sample_episode(
-                scene,
-                rng,
-                cfg.target_distance,
-                cfg.distance_tolerance,
-                cfg.spawn_clearance,
-                avoid=movers_start,
-                avoid_radius=cfg.mover_clearance,
-                goal_avoid_radius=cfg.scene.mover_radius + cfg.scene.uav.collision_radius + 0.1,
-                planner=self._planner,
-                apart=taken,
-                apart_radius=cfg.scene.uav_spacing,
-                candidates=self._candidates,
-            )
+            goal_avoid = cfg.scene.mover_radius + cfg.scene.uav.collision_radius + 0.1  # the single-UAV env's
+            episode = self._draw_episode(rng, movers_start, taken, goal_avoid)
             self.episodes.append(episode)
             taken += [episode.start, episode.goal]
         data = self.data
@@ -309,6 +297,25 @@ class MultiUavEnv(ParallelEnv):
             int(self._steps[index]),
         )
 
+    def _draw_episode(self, rng: np.random.Generator, movers, taken: list, goal_avoid_radius: float) -> Episode:
+        """A start and goal by the single-UAV env's rules, ``uav_spacing`` from every point of ``taken``
+        (the other UAVs' starts or positions, and goals), the start ``mover_clearance`` from ``movers``."""
+        cfg = self.config
+        return sample_episode(
+            self.scene,
+            rng,
+            cfg.target_distance,
+            cfg.distance_tolerance,
+            cfg.spawn_clearance,
+            avoid=movers,
+            avoid_radius=cfg.mover_clearance,
+            goal_avoid_radius=goal_avoid_radius,
+            planner=self._planner,
+            apart=taken,
+            apart_radius=cfg.scene.uav_spacing,
+            candidates=self._candidates,
+        )
+
     def respawn(self, agent: str) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         """Start a new episode for ``agent``, which has ended, in the same arena while the others fly on: a
         new start and goal ``uav_spacing`` from every other UAV's position and goal and from the movers.
@@ -321,20 +328,7 @@ class MultiUavEnv(ParallelEnv):
         crashed = ("static", "dynamic", "uav")  # parked outside the arena
         others = [j for j in range(self.n_uavs) if j != i and self.outcomes[j] not in crashed]
         taken = [p for j in others for p in (self.position(j), self.episodes[j].goal)]
-        episode = sample_episode(
-            scene,
-            rng,
-            cfg.target_distance,
-            cfg.distance_tolerance,
-            cfg.spawn_clearance,
-            avoid=data.mocap_pos[scene.mover_mocap].copy(),
-            avoid_radius=cfg.mover_clearance,
-            goal_avoid_radius=0.0,
-            planner=self._planner,
-            apart=taken,
-            apart_radius=cfg.scene.uav_spacing,
-            candidates=self._candidates,
-        )
+        episode = self._draw_episode(rng, data.mocap_pos[scene.mover_mocap].copy(), taken, goal_avoid_radius=0.0)
         self.episodes[i] = episode
         self.place_uav(i, episode.start)
         data.ctrl[scene.uav_ctrl_of[i]] = 0.0
