@@ -6,14 +6,14 @@ success flag, l_i the A*-optimal length and p_i the flown length, so failures co
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from typing import Callable
 
 import gymnasium as gym
 import numpy as np
 
 from uav_mujoco.agents.seeds import TRAINER_EVAL_START
-from uav_mujoco.env.policies import fly_episode, outcome
+from uav_mujoco.env.policies import fly_episode, outcome, outcome_figures
 
 EVAL_SEED_BASE = TRAINER_EVAL_START
 """The trainer's evaluation episodes are seeds EVAL_SEED_BASE + i, in the validation range (``seeds``)."""
@@ -60,25 +60,8 @@ def evaluate(
         flown.append(info["path_length"])
         optimal.append(info["optimal_path_length"])
         returns.append(total)
-    kinds = np.array(outcomes)
-    flown_m, optimal_m = np.array(flown), np.array(optimal)
-    success = kinds == "success"
-    spl = np.where(success, optimal_m / np.maximum(flown_m, optimal_m), 0.0)
-    rate = lambda kind: float(np.mean(kinds == kind))  # noqa: E731
-    return EvalResult(
-        episodes=episodes,
-        success_rate=rate("success"),
-        collision_rate=round(rate("static") + rate("dynamic"), 12),
-        static_collision_rate=rate("static"),
-        dynamic_collision_rate=rate("dynamic"),
-        timeout_rate=rate("timeout"),
-        mean_path_length=float(flown_m.mean()),
-        mean_success_path_length=float(flown_m[success].mean()) if success.any() else float("nan"),
-        mean_optimal_length=float(optimal_m.mean()),
-        spl=float(spl.mean()),
-        mean_return=float(np.mean(returns)),
-        mean_steps=float(np.mean(steps)),
-    )
+    figures = outcome_figures(outcomes, flown, optimal, returns, steps)
+    return EvalResult(episodes=episodes, **{f.name: figures[f.name] for f in fields(EvalResult) if f.name in figures})
 
 
 def predict_action(model, vec_normalize, obs: dict, deterministic: bool = True) -> np.ndarray:

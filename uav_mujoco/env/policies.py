@@ -33,6 +33,31 @@ def outcome(info: dict) -> str:
     return info["collision"] if info["collision"] != "none" else "timeout"
 
 
+def outcome_figures(kinds, flown, optimal, returns, steps) -> dict[str, float]:
+    """Rates and means over trials (episodes, or UAV-episodes of a swarm), from each trial's ``outcome``, flown
+    and A*-optimal path length in m, return and steps. SPL counts a failure as 0; ``collision_rate`` is static,
+    mover and UAV–UAV hits together."""
+    kinds = np.asarray(kinds)
+    flown_m, optimal_m = np.asarray(flown, dtype=float), np.asarray(optimal, dtype=float)
+    success = kinds == "success"
+    spl = np.where(success, optimal_m / np.maximum(flown_m, optimal_m), 0.0)
+    rate = lambda kind: float(np.mean(kinds == kind))  # noqa: E731
+    return dict(
+        success_rate=rate("success"),
+        collision_rate=round(rate("static") + rate("dynamic") + rate("uav"), 12),
+        static_collision_rate=rate("static"),
+        dynamic_collision_rate=rate("dynamic"),
+        uav_collision_rate=rate("uav"),
+        timeout_rate=rate("timeout"),
+        mean_path_length=float(flown_m.mean()),
+        mean_success_path_length=float(flown_m[success].mean()) if success.any() else float("nan"),
+        mean_optimal_length=float(optimal_m.mean()),
+        spl=float(spl.mean()),
+        mean_return=float(np.mean(returns)),
+        mean_steps=float(np.mean(steps)),
+    )
+
+
 class AStarFollower:
     """Flies the episode's A* voxel path.
 

@@ -8,6 +8,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from uav_mujoco.env.policies import outcome_figures
 from uav_mujoco.multi.parallel_env import MultiUavEnv
 
 Act = Callable[[dict[str, dict[str, np.ndarray]]], dict[str, Any]]
@@ -83,25 +84,5 @@ def evaluate_swarm(act: Act, env: MultiUavEnv, episodes: int, seed_start: int) -
             flown.append(last[name]["path_length"])
             optimal.append(last[name]["optimal_path_length"])
             steps.append(last[name]["steps"])
-    kinds = np.array(outcomes)
-    flown_m, optimal_m = np.array(flown), np.array(optimal)
-    success = kinds == "success"
-    spl = np.where(success, optimal_m / np.maximum(flown_m, optimal_m), 0.0)
-    rate = lambda kind: float(np.mean(kinds == kind))  # noqa: E731
-    return SwarmResult(
-        n_uavs=env.n_uavs,
-        episodes=episodes,
-        uav_episodes=len(kinds),
-        success_rate=rate("success"),
-        collision_rate=round(rate("static") + rate("dynamic") + rate("uav"), 12),
-        static_collision_rate=rate("static"),
-        dynamic_collision_rate=rate("dynamic"),
-        uav_collision_rate=rate("uav"),
-        timeout_rate=rate("timeout"),
-        mean_path_length=float(flown_m.mean()),
-        mean_success_path_length=float(flown_m[success].mean()) if success.any() else float("nan"),
-        mean_optimal_length=float(optimal_m.mean()),
-        spl=float(spl.mean()),
-        mean_return=float(np.mean(returns)),
-        mean_steps=float(np.mean(steps)),
-    )
+    figures = outcome_figures(outcomes, flown, optimal, returns, steps)
+    return SwarmResult(n_uavs=env.n_uavs, episodes=episodes, uav_episodes=len(outcomes), **figures)
