@@ -12,8 +12,7 @@ import numpy as np
 from uav_mujoco.gl import fast_render_flags, make_renderer
 from uav_mujoco.multi import MultiUavEnv
 from uav_mujoco.render.recording import _EYE, add_geom, draw_polyline
-from uav_mujoco.render.video_layout import caption
-from uav_mujoco.render.videos import frame_every, video_fps
+from uav_mujoco.render.videos import FrameGrabber, frame_every, video_fps
 from uav_mujoco.scene.uav_body import UAV_COLOURS
 
 CRASHES = ("static", "dynamic", "uav")
@@ -93,36 +92,16 @@ def play_swarm(
     """Frames of one multi-UAV episode and each UAV's outcome; ``fps`` and ``label`` as in
     ``videos.play_episode`` (the caption counts the UAVs' outcomes so far)."""
     every = frame_every(env.config, fps)
-    frames: list[np.ndarray] = []
-    texts: list[str] = []
-    substeps = 0
-
-    def grab() -> None:
-        frames.append(renderer.frame())
-        if label is not None:
-            texts.append(f"{label} | step {env.steps_taken} | {outcome_counts(env.outcomes)}")
-
-    def on_substep() -> None:
-        nonlocal substeps
-        substeps += 1
-        if every is not None and substeps % every == 0:
-            grab()
-
+    text = None if label is None else (lambda: f"{label} | step {env.steps_taken} | {outcome_counts(env.outcomes)}")
+    grabber = FrameGrabber(renderer.frame, text, every)
     observations, _ = env.reset(seed=seed)
     renderer.reset_trails()
-    grab()
-    env.on_substep = on_substep if every is not None else None
+    grabber.after_step()
+    env.on_substep = grabber.on_substep if every is not None else None
     try:
         while env.agents:
             observations, *_ = env.step(act({a: observations[a] for a in env.agents}))
-            if every is None:
-                grab()
+            grabber.after_step()
     finally:
         env.on_substep = None
-    if every is not None and substeps % every:
-        grab()
-    if label is not None:
-        texts[-1] = f"{label} | step {env.steps_taken} | {outcome_counts(env.outcomes)}"
-        frames = [caption(f, t) for f, t in zip(frames, texts)]
-    frames += [frames[-1]] * int(round(hold * video_fps(env.config, fps)))
-    return frames, list(env.outcomes)
+    return grabber.finish(None, int(round(hold * video_fps(env.config, fps)))), list(env.outcomes)

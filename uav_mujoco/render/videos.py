@@ -39,6 +39,44 @@ def caption_text(label: str, env) -> str:
     return f"{label} | step {core.steps_taken} | {core.distance_to_goal:.1f} m to goal"
 
 
+class FrameGrabber:
+    """The frames (and caption texts) of one episode as it is flown: one after the reset, then one after each
+    step (``every`` None) or one every ``every`` physics substeps (``on_substep``), and the final state."""
+
+    def __init__(self, frame: Callable[[], np.ndarray], text: Callable[[], str] | None, every: int | None):
+        self.frame, self.text, self.every = frame, text, every
+        self.frames: list[np.ndarray] = []
+        self.texts: list[str] = []
+        self.substeps = 0
+
+    def grab(self) -> None:
+        self.frames.append(self.frame())
+        if self.text is not None:
+            self.texts.append(self.text())
+
+    def after_step(self) -> None:
+        """After the reset and after every step: a frame per step, or the reset's frame in smooth mode."""
+        if self.every is None or not self.frames:
+            self.grab()
+
+    def on_substep(self) -> None:
+        self.substeps += 1
+        if self.every is not None and self.substeps % self.every == 0:
+            self.grab()
+
+    def finish(self, end: str | None, hold_frames: int) -> list[np.ndarray]:
+        """The frames with the final state (a collision ends a step early), captioned where there is a text
+        (the last one with ``end``, the outcome, recomputed for the final state), the last held."""
+        if self.every is not None and self.substeps % self.every:
+            self.grab()
+        frames = self.frames
+        if self.text is not None:
+            self.texts[-1] = self.text()  # the final state, after the step's count has moved on
+            pairs = list(zip(frames, self.texts))
+            frames = [caption(f, t) for f, t in pairs[:-1]] + [caption(*pairs[-1], end)]
+        return frames + [frames[-1]] * hold_frames
+
+
 def play_episode(
     env,
     policy: Callable,
@@ -58,44 +96,21 @@ def play_episode(
     outcome, held for ``hold`` seconds."""
     core = env.unwrapped
     every = frame_every(core.config, fps)
-    frames: list[np.ndarray] = []
-    texts: list[str] = []
-    substeps = 0
-
-    def grab() -> None:
-        frames.append(renderer.frame())
-        if label is not None:
-            texts.append(caption_text(label, env))
+    text = None if label is None else (lambda: caption_text(label, env))
+    grabber = FrameGrabber(renderer.frame, text, every)
 
     def start() -> None:
         if on_start is not None:
             on_start()
         renderer.reset_trail()
 
-    def after_step() -> None:
-        if every is None or not frames:  # every step, or the reset's frame in smooth mode
-            grab()
-
-    def on_substep() -> None:
-        nonlocal substeps
-        substeps += 1
-        if substeps % every_ == 0:
-            grab()
-
-    every_ = every or 1  # (on_substep runs in smooth mode only, where every is set)
-    core.on_substep = on_substep if every is not None else None
+    core.on_substep = grabber.on_substep if every is not None else None
     try:
-        info, _ = fly_episode(env, policy, seed, start, after_step)
+        info, _ = fly_episode(env, policy, seed, start, grabber.after_step)
     finally:
         core.on_substep = None
-    if every is not None and substeps % every:
-        grab()  # the final state (a collision ends a step early)
-    if label is not None:
-        texts[-1] = caption_text(label, env)  # the final state, after the step's count has moved on
-        end = outcome(info)
-        frames = [caption(f, t) for f, t in zip(frames[:-1], texts[:-1])] + [caption(frames[-1], texts[-1], end)]
-    frames += [frames[-1]] * int(round(hold * video_fps(core.config, fps)))
-    return frames, info
+    hold_frames = int(round(hold * video_fps(core.config, fps)))
+    return grabber.finish(outcome(info) if label is not None else None, hold_frames), info
 
 
 GIF_COLOURS = 96
