@@ -16,6 +16,7 @@ import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvObs, VecEnvStepReturn
 
 from uav_mujoco.multi import MultiUavEnv
+from uav_mujoco.multi.parallel_env import stack_observations
 
 
 class SwarmVecEnv(VecEnv):
@@ -33,9 +34,7 @@ class SwarmVecEnv(VecEnv):
         super().__init__(env.n_uavs, env.observation_space(name), env.action_space(name))
 
     def _stack(self, observations: dict[str, dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
-        names = self.env.possible_agents
-        keys = observations[names[0]]
-        return {k: np.stack([observations[n][k] for n in names]) for k in keys}
+        return stack_observations(observations, self.env.possible_agents)
 
     def reset(self) -> VecEnvObs:
         observations, _ = self.env.reset(seed=self._seed + self._layouts)

@@ -9,7 +9,7 @@ from typing import Any, Callable
 import numpy as np
 
 from uav_mujoco.env.policies import outcome_figures
-from uav_mujoco.multi.parallel_env import MultiUavEnv
+from uav_mujoco.multi.parallel_env import MultiUavEnv, stack_observations
 
 Act = Callable[[dict[str, dict[str, np.ndarray]]], dict[str, Any]]
 """A swarm policy: the observations of the agents still flying -> an action for each."""
@@ -49,9 +49,7 @@ def shared_policy(predict: Callable[[dict[str, np.ndarray]], np.ndarray]) -> Act
 
     def act(observations: dict[str, dict[str, np.ndarray]]) -> dict[str, Any]:
         names = list(observations)
-        keys = observations[names[0]]
-        batch = {k: np.stack([observations[n][k] for n in names]) for k in keys}
-        actions = predict(batch)
+        actions = predict(stack_observations(observations, names))
         return {n: actions[i] for i, n in enumerate(names)}
 
     return act

@@ -41,6 +41,12 @@ from uav_mujoco.scene.fleet import parking_position
 from uav_mujoco.scene.reuse import ReusedModel
 
 
+def stack_observations(observations: dict[str, dict[str, np.ndarray]], names: list[str]) -> dict[str, np.ndarray]:
+    """The observations of agents ``names``, in that order, as one batch (a leading axis per entry)."""
+    keys = observations[names[0]]
+    return {k: np.stack([observations[n][k] for n in names]) for k in keys}
+
+
 def agent_name(index: int) -> str:
     return f"uav_{index}"
 
