@@ -224,9 +224,18 @@ def policies(args):
     return out
 
 
+def result_row(name: str, permutation: str, split: str, figures: dict, trials: int, extra: dict | None = None) -> dict:
+    """One output row: the policy, scene and split, its figures, the success rate's 95 % Wilson interval
+    over ``trials`` (episodes, or UAV-episodes), then ``extra`` columns."""
+    from uav_mujoco.agents.evaluation import wilson_interval
+
+    low, high = wilson_interval(round(figures["success_rate"] * trials), trials)
+    row = {"policy": name, "permutation": permutation, "split": split, **figures}
+    return {**row, "success_ci95_low": low, "success_ci95_high": high, **(extra or {})}
+
+
 def swarm_rows(args) -> list[dict]:
     """Per-UAV rows of every model (one shared model for all UAVs) and baseline, for each UAV count."""
-    from uav_mujoco.agents.evaluation import wilson_interval
     from uav_mujoco.agents.pretrained import load_policy
     from uav_mujoco.env.baselines import make_baseline
     from uav_mujoco.env.config import permutation_config
@@ -251,10 +260,9 @@ def swarm_rows(args) -> list[dict]:
                 env, act = make(permutation, n)
                 result = evaluate_swarm(act, env, args.episodes, args.seed_start)
                 env.close()
-                low, high = wilson_interval(round(result.success_rate * result.uav_episodes), result.uav_episodes)
-                row = {"policy": name, "permutation": permutation, "split": args.split, **result.as_dict()}
-                row.update(success_ci95_low=low, success_ci95_high=high)
+                row = result_row(name, permutation, args.split, result.as_dict(), result.uav_episodes)
                 rows.append(row)
+                low, high = row["success_ci95_low"], row["success_ci95_high"]
                 print(
                     f"  {name:<16} {permutation:<8} {n:>2} UAVs  success {row['success_rate']:.2f} "
                     f"[{low:.2f}, {high:.2f}]  UAV-UAV {row['uav_collision_rate']:.3f}  SPL {row['spl']:.2f}",
@@ -266,7 +274,7 @@ def swarm_rows(args) -> list[dict]:
 def run(args) -> list[dict]:
     if args.uavs:
         return swarm_rows(args)
-    from uav_mujoco.agents.evaluation import evaluate, wilson_interval
+    from uav_mujoco.agents.evaluation import evaluate
     from uav_mujoco.env.failures import FailureRecorder, count_failures
 
     rows = []
@@ -279,17 +287,9 @@ def run(args) -> list[dict]:
             result = evaluate(policy, env, args.episodes, args.seed_start, on_start, infos)
             env.close()
             failures = count_failures(infos) if args.failures else {}
-            low, high = wilson_interval(round(result.success_rate * result.episodes), result.episodes)
-            row = {
-                "policy": name,
-                "permutation": permutation,
-                "split": args.split,
-                **result.as_dict(),
-                "success_ci95_low": low,
-                "success_ci95_high": high,
-                **failures,
-            }
+            row = result_row(name, permutation, args.split, result.as_dict(), result.episodes, failures)
             rows.append(row)
+            low, high = row["success_ci95_low"], row["success_ci95_high"]
             print(
                 f"  {name:<16} {permutation:<8} success {row['success_rate']:.2f} [{low:.2f}, {high:.2f}]  "
                 f"SPL {row['spl']:.2f}" + "".join(f"  {k} {v}" for k, v in failures.items() if v),
