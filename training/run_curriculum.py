@@ -1,6 +1,6 @@
 """Train PPO, DQN and/or DDPG through the paper's curriculum (Table III permutations in order).
 
-    python training/run_curriculum.py                       # the main job (its defaults below; about 10 min)
+    python training/run_curriculum.py                       # the main job (its defaults below; about 30 min on 2 cores)
     python training/run_curriculum.py --seed 1              # the same job with another seed
     python training/run_curriculum.py --recipe training/recipes/dqn.toml   # re-make a committed policy
     python training/run_curriculum.py --algo dqn --stages perm1,perm2,perm3 --steps-per-stage 60000
