@@ -14,7 +14,8 @@ and mean steps per episode; with --failures, how many episodes failed in each cl
 uav_mujoco/env/failures.py (static hits into mapped voxels, grazing or unmapped; mover hits by the mover
 or the UAV approaching; timeouts stuck or looping). With --uavs N (or a list) every policy is flown by N
 UAVs in one arena (uav_mujoco.multi; one shared model drives every UAV) and the figures are per UAV,
-with the UAV-UAV collision rate beside the static and mover ones.
+with the UAV-UAV collision rate beside the static and mover ones; --failures then counts UAV-episodes
+per class (uav_mujoco/multi/failures.py: the same classes, and uav_uav for UAV-UAV hits).
 """
 
 from __future__ import annotations
@@ -120,7 +121,7 @@ def parser() -> argparse.ArgumentParser:
         "--failures",
         action="store_true",
         help="classify every failed episode (uav_mujoco/env/failures.py) and add a column per class: episodes "
-        "of that class",
+        "of that class (with --uavs: UAV-episodes, and a uav_uav class)",
     )
     p.add_argument(
         "--shield",
@@ -162,8 +163,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     except argparse.ArgumentTypeError as error:
         p.error(str(error))
     args.uavs = _uav_counts(p, args.uavs)
-    if args.uavs and (args.failures or args.shield):
-        p.error("--uavs flies the multi-UAV env, which has no --failures or --shield yet: leave those out")
+    if args.uavs and args.shield:
+        p.error("--uavs flies the multi-UAV env, which has no --shield yet: leave it out")
     if args.uavs and set(args.baselines) - {"greedy", "local-astar"}:
         p.error("--uavs takes the baselines greedy and local-astar (the others need the single-UAV env)")
     if not args.model and not args.baselines:
@@ -241,6 +242,7 @@ def swarm_rows(args) -> list[dict]:
     from uav_mujoco.env.config import permutation_config
     from uav_mujoco.multi import MultiUavEnv
     from uav_mujoco.multi.evaluation import evaluate_swarm, per_uav, shared_policy
+    from uav_mujoco.multi.failures import count_swarm_failures
 
     fliers = []
     for source in args.model:
@@ -258,14 +260,17 @@ def swarm_rows(args) -> list[dict]:
         for n in args.uavs:
             for permutation in args.permutations:
                 env, act = make(permutation, n)
-                result = evaluate_swarm(act, env, args.episodes, args.seed_start)
+                classes: list[str | None] | None = [] if args.failures else None
+                result = evaluate_swarm(act, env, args.episodes, args.seed_start, classes)
                 env.close()
-                row = result_row(name, permutation, args.split, result.as_dict(), result.uav_episodes)
+                failures = count_swarm_failures(classes) if classes is not None else {}
+                row = result_row(name, permutation, args.split, result.as_dict(), result.uav_episodes, failures)
                 rows.append(row)
                 low, high = row["success_ci95_low"], row["success_ci95_high"]
                 print(
                     f"  {name:<16} {permutation:<8} {n:>2} UAVs  success {row['success_rate']:.2f} "
-                    f"[{low:.2f}, {high:.2f}]  UAV-UAV {row['uav_collision_rate']:.3f}  SPL {row['spl']:.2f}",
+                    f"[{low:.2f}, {high:.2f}]  UAV-UAV {row['uav_collision_rate']:.3f}  SPL {row['spl']:.2f}"
+                    + "".join(f"  {k} {v}" for k, v in failures.items() if v),
                     flush=True,
                 )
     return rows

@@ -183,7 +183,7 @@ CLIS = {"evaluate": evaluate_cli.parse_args, "probe": probe_cli.main}
         ("evaluate", ["--baselines", "greedy", "--uavs", "0"], "--uavs='0' is invalid: every count must be from 1"),
         ("evaluate", ["--baselines", "greedy", "--uavs", "two"], "--uavs='two' is invalid: give comma-separated"),
         ("evaluate", ["--baselines", "astar", "--uavs", "2"], "--uavs takes the baselines greedy and local-astar"),
-        ("evaluate", ["--baselines", "greedy", "--uavs", "2", "--shield"], "has no --failures or --shield"),
+        ("evaluate", ["--baselines", "greedy", "--uavs", "2", "--shield"], "has no --shield yet: leave it out"),
         ("probe", ["--model", "m", "--episodes", "0"], "--episodes=0 is invalid: must be >= 1"),
         ("probe", ["--model", "m", "--tail", "1"], "--tail=1 is invalid: must be >= 2"),
         ("probe", ["--model", "m", "--permutation", "perm9"], "invalid choice: 'perm9'"),

@@ -5,7 +5,14 @@ from flights import STILL_MOVER, facing_a_mover, facing_a_wall
 
 from uav_mujoco import SceneConfig, UavNavEnv
 from uav_mujoco.env.actions import HOVER, direction_index
-from uav_mujoco.env.failures import FAILURE_CLASSES, FailureRecorder, count_failures, static_class, timeout_class
+from uav_mujoco.env.failures import (
+    FAILURE_CLASSES,
+    FailureRecorder,
+    count_failures,
+    flight_of,
+    static_class,
+    timeout_class,
+)
 
 
 def _fly(env, action, steps=20):
@@ -37,14 +44,14 @@ def test_a_hit_whose_voxels_the_map_did_not_show_is_unmapped_and_a_shown_contact
     first = nav.sensor.window_origin_index(nav.position)
     empty = np.zeros((15, 15, 15), dtype=np.uint8)
     beyond = nav.position + 10.0  # an end point outside the window: never "mapped"
-    assert static_class(nav, empty, first, beyond) == "static_unmapped"
+    assert static_class(flight_of(nav), nav.position, empty, first, beyond) == "static_unmapped"
     # the same contact with only the voxels around the contact point shown occupied: grazing
     contact = np.array(nav.data.contact[0].pos)
     shown = empty.copy()
     local = nav.scene.grid.index_of(contact) - first
     lo, hi = np.maximum(local - 1, 0), np.minimum(local + 2, 15)
     shown[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]] = 1
-    assert static_class(nav, shown, first, beyond) == "static_grazing"
+    assert static_class(flight_of(nav), nav.position, shown, first, beyond) == "static_grazing"
 
 
 def test_flying_into_a_still_mover_is_the_uavs_approach():

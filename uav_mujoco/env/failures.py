@@ -17,11 +17,15 @@ The intended end voxel is the one Eq. 1 names for a discrete move, the waypoint 
 start + command x speed x period for a velocity command. The map is the ``occupancy`` layer of the
 observation before the step (static obstacles and movers), rebuilt by the sensor whatever channels the
 policy reads, so every policy and baseline is judged on the same map.
+
+The classes read one UAV through a ``Flight`` (its config, sensor, geom, the grid and the MuJoCo state),
+so the multi-UAV env's recorder (``uav_mujoco.multi.failures``) sorts each UAV's failure by the same rules.
 """
 
 from __future__ import annotations
 
 from collections import Counter
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
@@ -40,6 +44,41 @@ FAILURE_CLASSES = (
 )
 
 
+@dataclass(frozen=True)
+class Flight:
+    """What the classes read of one UAV."""
+
+    config: Any
+    """Its EnvConfig (action mode, speed, period, waypoint settings)."""
+    sensor: Any
+    """Its VoxelSensor."""
+    grid: Any
+    data: Any
+    model: Any
+    uav_geom: int
+    mover_mocap: np.ndarray
+    """The movers' mocap indices."""
+    contacts: list[tuple[int, np.ndarray]] | None = None
+    """The UAV's contacts when it hit (``uav_contacts``), where they are no longer in ``data``; None: read
+    them from ``data``."""
+
+
+def flight_of(nav: Any) -> Flight:
+    """The ``Flight`` of a single-UAV env's UAV."""
+    scene = nav.scene
+    return Flight(nav.config, nav.sensor, scene.grid, nav.data, scene.model, scene.uav_geom, scene.mover_mocap)
+
+
+def map_before(flight: Flight) -> tuple[np.ndarray, np.ndarray]:
+    """(window origin index, occupancy layer) of the UAV's map now, the sensor untouched."""
+    first, occupancy, _ = flight.sensor.window(flight.data)
+    return first, occupancy
+
+
+def movers_now(flight: Flight) -> np.ndarray | None:
+    return flight.data.mocap_pos[flight.mover_mocap].copy() if len(flight.mover_mocap) else None
+
+
 class FailureRecorder(gym.Wrapper):
     """Adds ``info["failure"]`` (a ``FAILURE_CLASSES`` name) to the last info of a failed episode."""
 
@@ -51,25 +90,26 @@ class FailureRecorder(gym.Wrapper):
 
     def step(self, action) -> tuple[Any, Any, bool, bool, dict]:
         nav: Any = self.env.unwrapped
+        flight = flight_of(nav)
         start = nav.position
-        first, occupancy, _ = nav.sensor.window(nav.data)  # the map before the step, the sensor untouched
-        end = intended_end(nav, action, start)
-        movers = nav.data.mocap_pos[nav.scene.mover_mocap].copy() if len(nav.scene.mover_mocap) else None
+        first, occupancy = map_before(flight)
+        end = intended_end(flight, action, start)
+        movers = movers_now(flight)
         obs, reward, terminated, truncated, info = self.env.step(action)
         self._voxels.append(tuple(int(v) for v in nav.sensor.centre_index(nav.position)))
         if info["collision"] == "static":
-            info = {**info, "failure": static_class(nav, occupancy, first, end)}
+            info = {**info, "failure": static_class(flight, nav.position, occupancy, first, end)}
         elif info["collision"] == "dynamic":
-            info = {**info, "failure": mover_class(nav, start, movers)}
+            info = {**info, "failure": mover_class(flight, nav.position, start, movers)}
         elif truncated and not info["is_success"]:
             info = {**info, "failure": timeout_class(self._voxels)}
         return obs, reward, terminated, truncated, info
 
 
-def intended_end(nav: Any, action, start: np.ndarray) -> np.ndarray:
+def intended_end(flight: Flight, action, start: np.ndarray) -> np.ndarray:
     """Where the step's action asks the UAV to end (m, world)."""
-    cfg, grid = nav.config, nav.scene.grid
-    centre = grid.centre_of(nav.sensor.centre_index(start))
+    cfg, grid = flight.config, flight.grid
+    centre = grid.centre_of(flight.sensor.centre_index(start))
     if cfg.action_mode == DISCRETE:
         return centre + DIRECTIONS[discrete_index(action)] * grid.voxel
     u = np.clip(continuous_vector(action), -1.0, 1.0)
@@ -89,23 +129,29 @@ def _occupied(occupancy: np.ndarray, first: np.ndarray, grid, point: np.ndarray)
     return bool(occupancy[tuple(local)])
 
 
-def _uav_contacts(nav: Any) -> list[tuple[int, np.ndarray]]:
-    """(the other geom, the world contact point) of each contact the UAV is in now."""
-    scene, data = nav.scene, nav.data
+def uav_contacts(data: Any, own: int) -> list[tuple[int, np.ndarray]]:
+    """(the other geom, the world contact point) of each contact geom ``own`` is in now."""
     out = []
     for c in data.contact[: data.ncon]:
         geoms = (int(c.geom1), int(c.geom2))
-        if scene.uav_geom in geoms:
-            out.append((geoms[1] if geoms[0] == scene.uav_geom else geoms[0], np.array(c.pos)))
+        if own in geoms:
+            out.append((geoms[1] if geoms[0] == own else geoms[0], np.array(c.pos)))
     return out
 
 
-def static_class(nav: Any, occupancy: np.ndarray, first: np.ndarray, end: np.ndarray) -> str:
-    grid = nav.scene.grid
+def _uav_contacts(flight: Flight) -> list[tuple[int, np.ndarray]]:
+    return flight.contacts if flight.contacts is not None else uav_contacts(flight.data, flight.uav_geom)
+
+
+def static_class(
+    flight: Flight, position: np.ndarray, occupancy: np.ndarray, first: np.ndarray, end: np.ndarray
+) -> str:
+    """The class of a static hit at ``position`` (where the UAV was when it hit), judged on the map
+    (``occupancy`` from window index ``first``) it saw before the step whose intended end was ``end``."""
+    grid = flight.grid
     if _occupied(occupancy, first, grid, end):
         return "static_mapped"
-    position = nav.position
-    for _, point in _uav_contacts(nav):
+    for _, point in _uav_contacts(flight):
         # a contact point lies on the obstacle's surface: step a quarter voxel past it, into the obstacle
         beyond = point + 0.25 * grid.voxel * (point - position) / max(np.linalg.norm(point - position), 1e-9)
         if _occupied(occupancy, first, grid, point) or _occupied(occupancy, first, grid, beyond):
@@ -113,17 +159,18 @@ def static_class(nav: Any, occupancy: np.ndarray, first: np.ndarray, end: np.nda
     return "static_unmapped"
 
 
-def mover_class(nav: Any, start: np.ndarray, movers_before: np.ndarray | None) -> str:
-    """Which of the UAV and the mover it hit closed the gap between them more during the step."""
-    scene, data, model = nav.scene, nav.data, nav.scene.model
-    uav_move = nav.position - start
-    for other, _ in _uav_contacts(nav):
+def mover_class(flight: Flight, position: np.ndarray, start: np.ndarray, movers_before: np.ndarray | None) -> str:
+    """Which of the UAV (from ``start`` to ``position`` in the step) and the mover it hit closed the gap
+    between them more during the step."""
+    data, model = flight.data, flight.model
+    uav_move = position - start
+    for other, _ in _uav_contacts(flight):
         mocap = int(model.body_mocapid[model.geom_bodyid[other]])
         if mocap < 0 or movers_before is None:
             continue
-        slot = list(scene.mover_mocap).index(mocap)
+        slot = list(flight.mover_mocap).index(mocap)
         mover_now = data.mocap_pos[mocap]
-        line = nav.position - mover_now
+        line = position - mover_now
         line = line / max(np.linalg.norm(line), 1e-9)
         mover_closing = float(np.dot(mover_now - movers_before[slot], line))
         uav_closing = float(-np.dot(uav_move, line))

@@ -9,6 +9,7 @@ from typing import Any, Callable
 import numpy as np
 
 from uav_mujoco.env.policies import outcome_figures
+from uav_mujoco.multi.failures import SwarmFailures
 from uav_mujoco.multi.parallel_env import MultiUavEnv, stack_observations
 
 Act = Callable[[dict[str, dict[str, np.ndarray]]], dict[str, Any]]
@@ -60,8 +61,12 @@ def per_uav(policy: Callable[[dict[str, np.ndarray]], Any]) -> Act:
     return lambda observations: {name: policy(obs) for name, obs in observations.items()}
 
 
-def evaluate_swarm(act: Act, env: MultiUavEnv, episodes: int, seed_start: int) -> SwarmResult:
-    """Fly ``episodes`` episodes of ``act`` in ``env`` and count every UAV's outcome."""
+def evaluate_swarm(
+    act: Act, env: MultiUavEnv, episodes: int, seed_start: int, failures: list[str | None] | None = None
+) -> SwarmResult:
+    """Fly ``episodes`` episodes of ``act`` in ``env`` and count every UAV's outcome. With a list
+    ``failures``, append each UAV-episode's failure class to it (``multi.failures``; None: no failure)."""
+    recorder = SwarmFailures(env) if failures is not None else None
     outcomes: list[str] = []
     flown: list[float] = []
     optimal: list[float] = []
@@ -71,12 +76,21 @@ def evaluate_swarm(act: Act, env: MultiUavEnv, episodes: int, seed_start: int) -
         observations, infos = env.reset(seed=seed_start + e)
         last = dict(infos)
         total = dict.fromkeys(env.possible_agents, 0.0)
+        if recorder is not None:
+            recorder.reset()
         while env.agents:
-            observations, rewards, _, _, infos = env.step(act({a: observations[a] for a in env.agents}))
+            actions = act({a: observations[a] for a in env.agents})
+            if recorder is not None:
+                recorder.before(actions)
+            observations, rewards, _, _, infos = env.step(actions)
+            if recorder is not None:
+                recorder.after(infos)
             last.update(infos)
             for name, reward in rewards.items():
                 total[name] += float(reward)
         outcomes += env.outcomes
+        if recorder is not None and failures is not None:
+            failures += [recorder.classes.get(name) for name in env.possible_agents]
         for name in env.possible_agents:
             returns.append(total[name])
             flown.append(last[name]["path_length"])

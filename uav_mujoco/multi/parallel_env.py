@@ -18,7 +18,7 @@ seed, step for step.
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Any, Callable
+from typing import Any, Callable, NamedTuple
 
 import gymnasium as gym
 import mujoco
@@ -28,6 +28,7 @@ from pettingzoo import ParallelEnv
 from uav_mujoco.env import rewards
 from uav_mujoco.env.actions import ActionMode, action_space, make_action_mode
 from uav_mujoco.env.config import EnvConfig, constructor_config
+from uav_mujoco.env.failures import uav_contacts
 from uav_mujoco.env.nav_env import MOVER_UPDATE
 from uav_mujoco.env.observation import observation_space, observe, step_info
 from uav_mujoco.env.sensor import VoxelSensor
@@ -45,6 +46,13 @@ def stack_observations(observations: dict[str, dict[str, np.ndarray]], names: li
     """The observations of agents ``names``, in that order, as one batch (a leading axis per entry)."""
     keys = observations[names[0]]
     return {k: np.stack([observations[n][k] for n in names]) for k in keys}
+
+
+class Crash(NamedTuple):
+    position: np.ndarray
+    """The UAV's centre when it hit (m, world)."""
+    contacts: list[tuple[int, np.ndarray]]
+    """(the other geom, the world contact point) of each of its contacts then."""
 
 
 def agent_name(index: int) -> str:
@@ -98,6 +106,9 @@ class MultiUavEnv(ParallelEnv):
         self._renderer: mujoco.Renderer | None = None
         self._render_model: mujoco.MjModel | None = None
         self._np_random: np.random.Generator | None = None
+        self.crashes: dict[str, Crash] = {}
+        """Each UAV that crashed in the last step: where it was and what it touched when it hit (it is
+        parked outside the arena since)."""
         self.on_substep: Callable[[], None] | None = None
         """Called after every physics substep inside ``step`` (a renderer grabbing smooth frames)."""
 
@@ -220,8 +231,8 @@ class MultiUavEnv(ParallelEnv):
             starts[i] = self.position(i)
             self.modes[i].begin(commands[i], starts[i], self.velocity(i), self._substep_times)
         collision = {i: "none" for i in moving}
-        ends: dict[int, np.ndarray] = {}
-        """Where each UAV that crashed in this step was when it crashed."""
+        ends: dict[int, Crash] = {}
+        """Where each UAV that crashed in this step was when it crashed, and its contacts then."""
         movers, mover_every = len(scene.mover_mocap) > 0, self._mover_every
         flying = list(moving)
         for k in range(cfg.substeps):
@@ -238,16 +249,17 @@ class MultiUavEnv(ParallelEnv):
                 crashed = record_collisions(self.data, self.scene.geom_kind, self._uav_of_geom, collision, flying)
                 for i in crashed:
                     flying.remove(i)
-                    ends[i] = self.position(i)
+                    ends[i] = Crash(self.position(i), uav_contacts(data, int(scene.uav_geoms[i])))
                 if not flying:
                     break
                 for i in crashed:  # it stays where it hit until the step ends, then leaves the arena
                     data.ctrl[scene.uav_ctrl_of[i]] = 0.0
                     data.qvel[scene.uav_dof_of[i]] = 0.0
         self._steps[moving] += 1
+        self.crashes = {agent_name(i): crash for i, crash in ends.items()}
         observations, rewards_out, terminations, truncations, infos = {}, {}, {}, {}, {}
         for i in moving:
-            position = ends.get(i, self.position(i))
+            position = ends[i].position if i in ends else self.position(i)
             self._path_length[i] += float(np.linalg.norm(position - starts[i]))
             previous = self._distance[i]
             self._distance[i] = float(np.linalg.norm(self.episodes[i].goal - position))
