@@ -15,7 +15,7 @@ from uav_mujoco.env.mixture import MixedPermutationEnv, is_mixture, mixture_part
 from uav_mujoco.env.observation import observation_space, observe, step_info
 from uav_mujoco.env.sensor import VoxelSensor
 from uav_mujoco.env.shield import safe_moves
-from uav_mujoco.env.spawn import Episode, sample_episode
+from uav_mujoco.env.spawn import Episode, goal_clearance, sample_episode
 from uav_mujoco.gl import fast_render_flags, make_renderer
 from uav_mujoco.lattice.planning import GridPlanner
 from uav_mujoco.scene.build import KIND_DYNAMIC, Scene, build_scene
@@ -83,7 +83,7 @@ class UavNavEnv(gym.Env):
             cfg.spawn_clearance,
             avoid=movers_start,
             avoid_radius=cfg.mover_clearance,
-            goal_avoid_radius=cfg.scene.mover_radius + cfg.scene.uav.collision_radius + 0.1,
+            goal_avoid_radius=goal_clearance(cfg.scene),
             planner=self._planner,
         )
         data = self.data

@@ -27,6 +27,12 @@ class Episode:
     """Length of ``path`` in metres."""
 
 
+def goal_clearance(scene_config) -> float:
+    """How far a goal is drawn from every mover at the episode's start (m): a mover and the UAV just
+    missing each other, plus 0.1 m."""
+    return scene_config.mover_radius + scene_config.uav.collision_radius + 0.1
+
+
 def spawn_candidates(scene: Scene, clearance: float) -> np.ndarray:
     """Voxels of the connected free region whose centre is at least ``clearance`` from occupied voxels."""
     v = scene.grid.voxel

@@ -33,7 +33,7 @@ from uav_mujoco.env.nav_env import MOVER_UPDATE
 from uav_mujoco.env.observation import observation_space, observe, step_info
 from uav_mujoco.env.sensor import VoxelSensor
 from uav_mujoco.env.shield import safe_moves
-from uav_mujoco.env.spawn import Episode, sample_episode, spawn_candidates
+from uav_mujoco.env.spawn import Episode, goal_clearance, sample_episode, spawn_candidates
 from uav_mujoco.gl import fast_render_flags, make_renderer
 from uav_mujoco.lattice.planning import GridPlanner
 from uav_mujoco.multi.collisions import record_collisions
@@ -135,8 +135,7 @@ class MultiUavEnv(ParallelEnv):
         taken: list[np.ndarray] = []
         self._candidates = spawn_candidates(scene, cfg.spawn_clearance)  # the same for every UAV of this layout
         for _ in range(self.n_uavs):
-            goal_avoid = cfg.scene.mover_radius + cfg.scene.uav.collision_radius + 0.1  # the single-UAV env's
-            episode = self._draw_episode(rng, movers_start, taken, goal_avoid)
+            episode = self._draw_episode(rng, movers_start, taken, goal_clearance(cfg.scene))
             self.episodes.append(episode)
             taken += [episode.start, episode.goal]
         data = self.data

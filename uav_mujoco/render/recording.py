@@ -28,7 +28,8 @@ _WIRE_RGBA = np.array([0.35, 0.55, 0.95, 1.0], dtype=np.float32)
 _TRAIL_RGBA = np.array([0.2, 0.9, 0.3, 0.9], dtype=np.float32)
 _PATH_RGBA = np.array([0.95, 0.9, 0.2, 0.8], dtype=np.float32)
 _GOAL_RGBA = np.array([1.0, 0.15, 0.15, 0.5], dtype=np.float32)
-_EYE = np.eye(3).ravel()
+IDENTITY = np.eye(3).ravel()
+"""The rotation matrix of an unrotated decoration geom (mjv_initGeom's mat)."""
 _STATIC_GROUP = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)
 """Geom group of the static obstacles and the arena walls: what the chase camera must not sit behind."""
 _CAMERA_MARGIN = 0.15
@@ -148,9 +149,8 @@ class RolloutRenderer:
         if o.trail and len(self._trail) > 1:
             draw_polyline(scene, np.asarray(self._trail), 0.03, _TRAIL_RGBA)
         if o.goal and env.episode is not None:
-            add_geom(
-                scene, mujoco.mjtGeom.mjGEOM_SPHERE, [env.config.goal_epsilon, 0, 0], env.episode.goal, _EYE, _GOAL_RGBA
-            )
+            radius = [env.config.goal_epsilon, 0, 0]
+            add_geom(scene, mujoco.mjtGeom.mjGEOM_SPHERE, radius, env.episode.goal, IDENTITY, _GOAL_RGBA)
 
     def voxel_cells(self) -> tuple[np.ndarray, np.ndarray]:
         """World centres of the local map's occupied voxels inside the arena (only the visible ones when
@@ -208,11 +208,11 @@ class RolloutRenderer:
             self.hidden_boxes, boxes = len(boxes) - len(shown), shown
         for centre, half, mover in boxes:
             if mover:
-                add_geom(scene, mujoco.mjtGeom.mjGEOM_BOX, half, centre, _EYE, _MOVER_RGBA)
+                add_geom(scene, mujoco.mjtGeom.mjGEOM_BOX, half, centre, IDENTITY, _MOVER_RGBA)
             elif wire:
-                add_geom(scene, mujoco.mjtGeom.mjGEOM_LINEBOX, half, centre, _EYE, _WIRE_RGBA)
+                add_geom(scene, mujoco.mjtGeom.mjGEOM_LINEBOX, half, centre, IDENTITY, _WIRE_RGBA)
             else:
-                add_geom(scene, mujoco.mjtGeom.mjGEOM_BOX, half, centre, _EYE, _STATIC_RGBA)
+                add_geom(scene, mujoco.mjtGeom.mjGEOM_BOX, half, centre, IDENTITY, _STATIC_RGBA)
 
     def close(self) -> None:
         if self._renderer is not None:
@@ -233,7 +233,7 @@ def draw_polyline(scene: mujoco.MjvScene, points: np.ndarray, width: float, rgba
         if scene.ngeom >= scene.maxgeom or np.linalg.norm(b - a) < 1e-6:
             continue
         geom = scene.geoms[scene.ngeom]
-        mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), _EYE, rgba)
+        mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), IDENTITY, rgba)
         mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, width, a, b)
         scene.ngeom += 1
 

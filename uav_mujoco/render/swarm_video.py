@@ -11,7 +11,7 @@ import numpy as np
 
 from uav_mujoco.gl import fast_render_flags, make_renderer
 from uav_mujoco.multi import MultiUavEnv
-from uav_mujoco.render.recording import _EYE, add_geom, draw_polyline
+from uav_mujoco.render.recording import IDENTITY, add_geom, draw_polyline
 from uav_mujoco.render.videos import FrameGrabber, frame_every, video_fps
 from uav_mujoco.scene.uav_body import UAV_COLOURS
 
@@ -56,7 +56,7 @@ class SwarmRenderer:
             goal_colour = colour.copy()
             goal_colour[3] = 0.35
             radius = [env.config.goal_epsilon, 0, 0]
-            add_geom(r.scene, mujoco.mjtGeom.mjGEOM_SPHERE, radius, env.episodes[i].goal, _EYE, goal_colour)
+            add_geom(r.scene, mujoco.mjtGeom.mjGEOM_SPHERE, radius, env.episodes[i].goal, IDENTITY, goal_colour)
         return r.render().copy()
 
     def close(self) -> None:
