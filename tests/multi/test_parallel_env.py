@@ -164,3 +164,26 @@ def test_an_exported_multi_uav_scene_loads_and_steps_cleanly_with_actuators_name
     while data.time < 1.0:
         mujoco.mj_step(model, data)
     assert not any(w.number for w in data.warning) and data.ncon == 0
+
+
+def test_an_exported_multi_uav_scene_loads_and_steps_in_dm_control_without_warnings(tmp_path):
+    import warnings
+
+    from dm_control import mjcf
+    from dm_control import mujoco as dm_mujoco
+
+    from uav_mujoco.export import main as export_main
+
+    assert export_main(["--permutation", "perm6", "--uavs", "4", "--seed", "3", "--out", str(tmp_path)]) == 0
+    path = str(tmp_path / "scene.xml")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # any Python warning while parsing, compiling or stepping fails
+        root = mjcf.from_path(path)  # PyMJCF's schema check of every element and attribute
+        for physics in (mjcf.Physics.from_mjcf_model(root), dm_mujoco.Physics.from_xml_path(path)):
+            physics.reset(keyframe_id=0)
+            for _ in range(100):
+                physics.step()
+            assert not any(int(w.number) for w in physics.data.warning)
+            assert physics.model.nu == 12
+    names = [a.name for a in root.find_all("actuator")]
+    assert names == ["uav_vx", "uav_vy", "uav_vz"] + [f"uav_{i}_v{a}" for i in (1, 2, 3) for a in "xyz"]
