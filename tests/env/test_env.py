@@ -103,7 +103,7 @@ def test_reward_is_the_sum_of_the_info_terms(preset):
 
 
 def test_reward_presets_hold_table_one():
-    table = dict(revisit=0.0)  # the one term not in the paper is off in every preset
+    table = dict(revisit=0.0, proximity=0.0)  # the terms not in the paper are off in every preset
     assert vars(TABLE_I_REWARDS["dqn"]) == dict(goal=100.0, collision=-30.0, dist=4.0, time=-0.05, step=-0.001, **table)
     assert vars(TABLE_I_REWARDS["ddpg"]) == dict(goal=100.0, collision=-30.0, dist=4.0, time=0.0, step=-0.001, **table)
     assert vars(TABLE_I_REWARDS["ppo"]) == dict(goal=10.0, collision=-10.0, dist=0.1, time=0.0, step=-0.001, **table)
@@ -127,6 +127,26 @@ def test_revisit_cost_falls_on_steps_that_end_in_an_earlier_voxel():
     env.reset(seed=0)  # the memory starts afresh
     _, _, _, _, info = env.step(step_to[(1, 0, 0)])
     assert info["reward_revisit"] == 0.0
+
+
+def test_proximity_cost_counts_the_voxels_around_the_uav_that_a_mover_occupies():
+    from flights import STILL_MOVER
+
+    from uav_mujoco import SceneConfig
+
+    env = UavNavEnv(permutation="perm3", scene=SceneConfig(**STILL_MOVER), reward=RewardConfig(proximity=-0.5))
+    env.reset(seed=0)
+    mover = env.data.mocap_pos[env.scene.mover_mocap[0]].copy()
+    far = mover + np.array([3.0, 0, 0]) if mover[0] < 0 else mover - np.array([3.0, 0, 0])
+    env.place_uav(far)
+    _, _, _, _, info = env.step(HOVER)
+    assert info["reward_proximity"] == 0.0  # nothing that moves within one voxel
+    env.place_uav(mover + (far - mover) / 3.0 * 0.9)  # 0.9 m from the mover's centre: beside it
+    near = env.sensor.dynamic_neighbours(env.data)
+    _, reward, _, _, info = env.step(HOVER)
+    assert near > 0 and info["reward_proximity"] == -0.5 * env.sensor.dynamic_neighbours(env.data)
+    assert info["reward_proximity"] < 0.0
+    assert reward == sum(v for k, v in info.items() if k.startswith("reward_"))
 
 
 def _contacts_at(env, position):

@@ -187,3 +187,15 @@ def test_an_exported_multi_uav_scene_loads_and_steps_in_dm_control_without_warni
             assert physics.model.nu == 12
     names = [a.name for a in root.find_all("actuator")]
     assert names == ["uav_vx", "uav_vy", "uav_vz"] + [f"uav_{i}_v{a}" for i in (1, 2, 3) for a in "xyz"]
+
+
+def test_the_proximity_cost_counts_another_uav_beside_a_uav():
+    from uav_mujoco import RewardConfig
+
+    env = parallel_env(permutation="perm1", n_uavs=2, reward=RewardConfig(proximity=-1.0))
+    env.reset(seed=0)
+    _, _, _, _, infos = env.step(dict.fromkeys(env.agents, HOVER))
+    assert infos["uav_0"]["reward_proximity"] == 0.0  # starts are uav_spacing (2 voxels) apart or more
+    env.place_uav(1, env.position(0) + np.array([0.5, 0.0, 0.0]))  # one voxel beside UAV 0
+    _, _, _, _, infos = env.step(dict.fromkeys(env.agents, HOVER))
+    assert infos["uav_0"]["reward_proximity"] < 0.0 and infos["uav_1"]["reward_proximity"] < 0.0

@@ -190,7 +190,8 @@ class UavNavEnv(gym.Env):
             voxel = self._voxel_of(position)
             revisited = bool(self._visited[voxel])
             self._visited[voxel] = True
-        terms = rewards.step_terms(success, collided, previous, self._distance, command, revisited)
+        near = self.sensor.dynamic_neighbours(data) if cfg.reward.proximity and not collided else 0
+        terms = rewards.step_terms(success, collided, previous, self._distance, command, revisited, near)
         self._steps += 1
         self._ended = success or collided
         reward, info = self._info(terms, success, collision)

@@ -1,9 +1,10 @@
 """Reward of Eq. 2, R = R_goal + R_collision + R_dist + R_time + R_step, as small unscaled terms.
 
 Each term returns an unscaled value; ``RewardConfig`` holds the scales (with their signs). The presets
-hold exactly the paper's Table I values. One term is not in the paper: ``revisit`` (scale 0 in every
-preset), a cost for ending a step in a voxel the UAV has already been in, which makes a loop between
-voxels cost more than the living penalty alone.
+hold exactly the paper's Table I values. Two terms are not in the paper (scale 0 in every preset):
+``revisit``, a cost for ending a step in a voxel the UAV has already been in, which makes a loop between
+voxels cost more than the living penalty alone, and ``proximity``, a cost per voxel around the UAV that a
+mover or another UAV occupies after the step, which pays for the distance kept to what moves.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import numpy as np
 
 from uav_mujoco.errors import check_choice, fail
 
-TERMS = ("goal", "collision", "dist", "time", "step", "revisit")
+TERMS = ("goal", "collision", "dist", "time", "step", "revisit", "proximity")
 
 
 def goal_term(reached: bool) -> float:
@@ -48,8 +49,21 @@ def revisit_term(revisited: bool) -> float:
     return 1.0 if revisited else 0.0
 
 
+def proximity_term(near: int) -> float:
+    """How many of the 26 voxels around the UAV's voxel a mover or another UAV occupies after the step
+    (``VoxelSensor.dynamic_neighbours``): the unit of the cost of flying close to what moves (not in the
+    paper)."""
+    return float(near)
+
+
 def step_terms(
-    success: bool, collided: bool, previous_distance: float, distance: float, command: np.ndarray, revisited: bool
+    success: bool,
+    collided: bool,
+    previous_distance: float,
+    distance: float,
+    command: np.ndarray,
+    revisited: bool,
+    near: int = 0,
 ) -> dict[str, float]:
     """Every unscaled term of one step, keyed by ``TERMS``."""
     return {
@@ -59,12 +73,14 @@ def step_terms(
         "time": time_term(),
         "step": step_term(command),
         "revisit": revisit_term(revisited),
+        "proximity": proximity_term(near),
     }
 
 
 @dataclass(frozen=True)
 class RewardConfig:
-    """Scales of the Eq. 2 terms; the sign is in the scale (collision, time, step and revisit are penalties)."""
+    """Scales of the Eq. 2 terms; the sign is in the scale (collision, time, step, revisit and proximity are
+    penalties)."""
 
     goal: float = 10.0
     collision: float = -10.0
@@ -72,6 +88,7 @@ class RewardConfig:
     time: float = 0.0
     step: float = -0.001
     revisit: float = 0.0
+    proximity: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):

@@ -171,6 +171,16 @@ class VoxelSensor:
         self._previous = occupancy
         return out
 
+    def dynamic_neighbours(self, data: mujoco.MjData) -> int:
+        """How many of the 26 voxels around the UAV's voxel the dynamic geoms (movers, other UAVs) occupy
+        now; the sensor's state is left untouched."""
+        first = self.window_origin_index(data.xpos[self.uav_body])
+        movers = self.movers_in_window(data, first)
+        if movers is None:
+            return 0
+        c = self._half
+        return int(movers[c - 1 : c + 2, c - 1 : c + 2, c - 1 : c + 2].sum() - movers[c, c, c])
+
     def movers_in_window(self, data: mujoco.MjData, first: np.ndarray) -> np.ndarray | None:
         """The movers' voxels in the window starting at lattice index ``first`` (None without movers)."""
         if not len(self.dynamic_geoms):

@@ -269,7 +269,8 @@ class MultiUavEnv(ParallelEnv):
                 voxel = tuple(int(v) for v in self.sensors[i].centre_index(position))
                 revisited = bool(self._visited[i][voxel])
                 self._visited[i][voxel] = True
-            terms = rewards.step_terms(success, collided, previous, self._distance[i], commands[i], revisited)
+            near = self.sensors[i].dynamic_neighbours(data) if cfg.reward.proximity and not collided else 0
+            terms = rewards.step_terms(success, collided, previous, self._distance[i], commands[i], revisited, near)
             name = agent_name(i)
             rewards_out[name], infos[name] = self._info(i, terms, success, collision[i])
             observations[name] = self._observation(i)
