@@ -186,7 +186,12 @@ def timeout_class(voxels: list[tuple[int, ...]]) -> str:
     return "timeout_stuck" if moved < 0.5 * (len(tail) - 1) else "timeout_looping"
 
 
+def count_classes(found: list[str | None], classes: tuple[str, ...] = FAILURE_CLASSES) -> dict[str, int]:
+    """How often each of ``classes`` is in ``found`` (every class listed, 0 where none; None: no failure)."""
+    counts = Counter(found)
+    return {name: int(counts.get(name, 0)) for name in classes}
+
+
 def count_failures(infos: list[dict]) -> dict[str, int]:
     """Episodes per failure class (every class listed, 0 where none) from the episodes' last infos."""
-    counts = Counter(info.get("failure") for info in infos)
-    return {name: int(counts.get(name, 0)) for name in FAILURE_CLASSES}
+    return count_classes([info.get("failure") for info in infos])

@@ -15,6 +15,7 @@ from typing import Any
 from uav_mujoco.env.failures import (
     FAILURE_CLASSES,
     Flight,
+    count_classes,
     intended_end,
     map_before,
     mover_class,
@@ -50,12 +51,10 @@ class SwarmFailures:
         """Note each flying UAV's start, map, intended end and the movers, before ``env.step(actions)``."""
         env = self.env
         self._pending: dict[str, tuple] = {}
-        movers = None
+        movers = movers_now(self.flight(0))  # the same movers for every UAV
         for name in env.agents:
             i = env.possible_agents.index(name)
             flight = self.flight(i)
-            if movers is None:
-                movers = movers_now(flight)
             start = env.position(i)
             first, occupancy = map_before(flight)
             self._pending[name] = (flight, start, first, occupancy, intended_end(flight, actions[name], start), movers)
@@ -83,4 +82,4 @@ class SwarmFailures:
 
 def count_swarm_failures(classes: list[str | None]) -> dict[str, int]:
     """UAV-episodes per class (every class listed, 0 where none); None marks a UAV that did not fail."""
-    return {name: sum(c == name for c in classes) for name in SWARM_FAILURE_CLASSES}
+    return count_classes(classes, SWARM_FAILURE_CLASSES)
