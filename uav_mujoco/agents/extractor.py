@@ -78,11 +78,27 @@ class VoxelExtractor(BaseFeaturesExtractor):
             speed = torch.as_tensor(velocity.high, dtype=torch.float32) / 2.0
             self.register_buffer("velocity_scale", speed.clamp_min(1e-6))
         self.with_offset = "offset" in observation_space.spaces
-        inputs = 7 + 3 * self.with_velocity + 3 * self.with_offset
+        inputs = sum(width for _, width in self.vector_inputs(observation_space))
         self.goal_net = nn.Sequential(
             nn.Linear(inputs, goal_features), nn.ReLU(), nn.Linear(goal_features, goal_features), nn.ReLU()
         )
         self.goal_scale = goal_scale
+
+    @staticmethod
+    def vector_inputs(observation_space: gym.spaces.Dict) -> list[tuple[str, int]]:
+        """The goal MLP's inputs in ``forward``'s order, as (observation key, columns): the goal's 7
+        (g / scale, g / |g|, |g| / scale), then the velocity's and the offset's 3 where the observation holds them."""
+        spaces = observation_space.spaces
+        return [("goal", 7)] + [(key, 3) for key in ("velocity", "offset") if key in spaces]
+
+    @classmethod
+    def vector_slices(cls, observation_space: gym.spaces.Dict) -> list[tuple[str, slice]]:
+        """Each of ``vector_inputs`` with the columns of the goal MLP's first layer that it feeds."""
+        slices, start = [], 0
+        for key, width in cls.vector_inputs(observation_space):
+            slices.append((key, slice(start, start + width)))
+            start += width
+        return slices
 
     def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
         voxels = observations["map"].float()

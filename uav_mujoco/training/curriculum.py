@@ -36,6 +36,7 @@ from uav_mujoco.agents.factory import (
 )
 from uav_mujoco.agents.loading import resolve_model_path, save_model, vecnormalize_path
 from uav_mujoco.agents.seeds import STAGE_SEED_STRIDE
+from uav_mujoco.agents.widen import load_widened
 from uav_mujoco.atomic import write_bytes_atomic
 from uav_mujoco.errors import ConfigError
 from uav_mujoco.training import threads
@@ -161,7 +162,17 @@ class AlgorithmRun:
         """The ``init_from`` model on this run's envs; a model of other spaces is refused, saying why."""
         path = resolve_model_path(str(self.config.init_from))
         try:
-            return self._load(path, venv, rebase=True)
+            if isinstance(venv, VecNormalize):
+                return self._load(path, venv, rebase=True)
+            build = lambda v: build_model(self.preset, v, self.config.seed)  # noqa: E731
+            widened = load_widened(path, venv, build, ALGORITHM_CLASSES[self.algorithm])
+            if widened is None:
+                return self._load(path, venv, rebase=True)
+            self.reporter.line(
+                f"init_from: the observation adds {', '.join(widened[1])}: "
+                f"their input weights start at zero (uav_mujoco/agents/widen.py)"
+            )
+            return widened[0]
         except ValueError as error:  # SB3: "Observation spaces do not match" and the like
             raise ConfigError(
                 f"init_from={self.config.init_from!r} does not fit this run's {self.algorithm} envs ({error}): "
