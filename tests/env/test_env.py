@@ -13,7 +13,7 @@ from uav_mujoco.env.policies import AStarFollower, fly_episode
 from uav_mujoco.env.rewards import TABLE_I_REWARDS, TERMS, RewardConfig
 from uav_mujoco.env.sensor import MapConfig
 from uav_mujoco.errors import ConfigError
-from uav_mujoco.scene.config import SceneConfig
+from uav_mujoco.scene.config import SceneConfig, UavConfig
 
 TERM_KEYS = [f"reward_{t}" for t in TERMS]
 EPISODE_KEYS = ["is_success", "collision", "path_length", "start_goal_distance", "optimal_path_length", "steps"]
@@ -103,7 +103,7 @@ def test_reward_is_the_sum_of_the_info_terms(preset):
 
 
 def test_reward_presets_hold_table_one():
-    table = dict(revisit=0.0, proximity=0.0)  # the terms not in the paper are off in every preset
+    table = dict(revisit=0.0, proximity=0.0, clearance=0.0)  # the terms not in the paper are off in every preset
     assert vars(TABLE_I_REWARDS["dqn"]) == dict(goal=100.0, collision=-30.0, dist=4.0, time=-0.05, step=-0.001, **table)
     assert vars(TABLE_I_REWARDS["ddpg"]) == dict(goal=100.0, collision=-30.0, dist=4.0, time=0.0, step=-0.001, **table)
     assert vars(TABLE_I_REWARDS["ppo"]) == dict(goal=10.0, collision=-10.0, dist=0.1, time=0.0, step=-0.001, **table)
@@ -147,6 +147,44 @@ def test_proximity_cost_counts_the_voxels_around_the_uav_that_a_mover_occupies()
     assert near > 0 and info["reward_proximity"] == -0.5 * env.sensor.dynamic_neighbours(env.data)
     assert info["reward_proximity"] < 0.0
     assert reward == sum(v for k, v in info.items() if k.startswith("reward_"))
+
+
+def test_clearance_cost_grows_as_the_uav_leaves_its_voxel_centre_toward_a_mapped_wall():
+    env = UavNavEnv(permutation="perm2", action_mode="continuous", reward=RewardConfig(clearance=-2.0))
+    env.reset(seed=0)
+    occupied, grid = env.scene.occupied, env.scene.grid
+    free, padded = np.argwhere(~occupied), np.pad(occupied, 1, constant_values=True)  # outside counts occupied
+    # a free voxel whose +x face neighbour is occupied and whose neighbours at its own x and below are free
+    for index in free:
+        block = padded[tuple(slice(i, i + 3) for i in index)]
+        if block[2, 1, 1] and block[:2].sum() == 0:
+            break
+    else:
+        pytest.fail("no free voxel beside a lone occupied face in this layout")
+    centre = grid.centre_of(index)
+    radius, margin = env.config.scene.uav.collision_radius, env.config.clearance_margin
+    assert margin == pytest.approx(grid.voxel / 2 - radius)
+    assert env.sensor.static_distance(centre) == pytest.approx(grid.voxel / 2)
+    hover = np.zeros(3)
+    env.place_uav(centre)
+    _, reward, _, _, info = env.step(hover)
+    assert info["reward_clearance"] == pytest.approx(0.0, abs=0.02)  # a centred UAV keeps the margin
+    shift = 0.6 * margin
+    env.place_uav(centre + [shift, 0.0, 0.0])  # 0.6 of the margin toward the wall: 0.6 of the unit
+    _, reward, terminated, _, info = env.step(hover)
+    assert not terminated and info["reward_clearance"] == pytest.approx(-2.0 * 0.6, abs=0.05)
+    assert reward == sum(v for k, v in info.items() if k.startswith("reward_"))
+    env.place_uav(centre - [shift, 0.0, 0.0])  # away from it: farther than the centre, no cost
+    _, _, _, _, info = env.step(hover)
+    assert info["reward_clearance"] == 0.0
+    far = [v for v in free if not padded[tuple(slice(i, i + 3) for i in v)].any()][0]
+    assert env.sensor.static_distance(grid.centre_of(far)) == np.inf
+    with pytest.raises(ConfigError, match="clearance=-2 needs SceneConfig.uav.collision_radius"):
+        UavNavEnv(
+            permutation="perm2",
+            reward=RewardConfig(clearance=-2.0),
+            scene=SceneConfig(uav=UavConfig(collision_radius=0.25)),
+        )
 
 
 def _contacts_at(env, position):

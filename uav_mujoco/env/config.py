@@ -108,6 +108,14 @@ class EnvConfig:
         for name in ("observe_velocity", "observe_offset", "reuse_model", "waypoint_snap"):
             if not isinstance(getattr(self, name), bool):
                 fail(owner, name, getattr(self, name), "must be True or False")
+        if self.reward.clearance and self.clearance_margin <= 0:
+            fail(
+                owner,
+                "reward",
+                self.reward,
+                f"clearance={self.reward.clearance:g} needs SceneConfig.uav.collision_radius="
+                f"{self.scene.uav.collision_radius:g} m below half a voxel ({self.scene.voxel_size / 2:g} m)",
+            )
         if self.waypoint_snap and self.waypoint_origin != "voxel":
             fail(owner, "waypoint_snap", True, "needs waypoint_origin='voxel' (moves snap to voxel centres)")
         substeps = self.period / self.scene.timestep
@@ -147,6 +155,12 @@ class EnvConfig:
     def period(self) -> float:
         """Seconds per env step: ``control_period``, or the action mode's default when it is None."""
         return DEFAULT_PERIODS[self.action_mode] if self.control_period is None else float(self.control_period)
+
+    @property
+    def clearance_margin(self) -> float:
+        """The clearance reward term's margin in m: the gap a UAV at its voxel's centre keeps to a face
+        neighbour (half a voxel minus the collision radius)."""
+        return self.scene.voxel_size / 2 - self.scene.uav.collision_radius
 
     @property
     def speed_scale(self) -> float:

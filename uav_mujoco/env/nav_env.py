@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from math import inf
 from typing import Any, Callable
 
 import gymnasium as gym
@@ -13,6 +14,7 @@ from uav_mujoco.env.actions import ActionMode, action_space, make_action_mode
 from uav_mujoco.env.config import PERMUTATIONS, EnvConfig, algorithm_argument, constructor_config, permutation_config
 from uav_mujoco.env.mixture import MixedPermutationEnv, is_mixture, mixture_parts
 from uav_mujoco.env.observation import observation_space, observe, step_info
+from uav_mujoco.env.rewards import clearance_gap
 from uav_mujoco.env.sensor import VoxelSensor
 from uav_mujoco.env.shield import safe_moves
 from uav_mujoco.env.spawn import Episode, goal_clearance, sample_episode
@@ -191,7 +193,10 @@ class UavNavEnv(gym.Env):
             revisited = bool(self._visited[voxel])
             self._visited[voxel] = True
         near = self.sensor.dynamic_neighbours(data) if cfg.reward.proximity and not collided else 0
-        terms = rewards.step_terms(success, collided, previous, self._distance, command, revisited, near)
+        gap = clearance_gap(cfg, self.sensor, position) if cfg.reward.clearance and not collided else inf
+        terms = rewards.step_terms(
+            success, collided, previous, self._distance, command, revisited, near, gap, cfg.clearance_margin
+        )
         self._steps += 1
         self._ended = success or collided
         reward, info = self._info(terms, success, collision)

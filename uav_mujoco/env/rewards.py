@@ -4,18 +4,27 @@ Each term returns an unscaled value; ``RewardConfig`` holds the scales (with the
 hold exactly the paper's Table I values. Two terms are not in the paper (scale 0 in every preset):
 ``revisit``, a cost for ending a step in a voxel the UAV has already been in, which makes a loop between
 voxels cost more than the living penalty alone, and ``proximity``, a cost per voxel around the UAV that a
-mover or another UAV occupies after the step, which pays for the distance kept to what moves.
+mover or another UAV occupies after the step, which pays for the distance kept to what moves, and
+``clearance``, a cost for ending a step closer to a voxel the map shows statically occupied than a UAV at
+its voxel's centre is to a face neighbour, which pays for the distance kept to walls between voxel centres
+(the continuous mode's UAV is anywhere in its voxel).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from uav_mujoco.errors import check_choice, fail
 
-TERMS = ("goal", "collision", "dist", "time", "step", "revisit", "proximity")
+if TYPE_CHECKING:
+    from uav_mujoco.env.config import EnvConfig
+    from uav_mujoco.env.sensor import VoxelSensor
+
+TERMS = ("goal", "collision", "dist", "time", "step", "revisit", "proximity", "clearance")
 
 
 def goal_term(reached: bool) -> float:
@@ -56,6 +65,21 @@ def proximity_term(near: int) -> float:
     return float(near)
 
 
+def clearance_term(gap: float, margin: float) -> float:
+    """How far the UAV's surface is inside ``margin`` of the nearest statically occupied voxel, as a share
+    of it: 0 at a gap of ``margin`` or more, 1 touching. ``gap`` is the distance in m from the UAV's sphere
+    to the nearest occupied voxel box of the 27 around it (``VoxelSensor.static_distance`` minus the
+    collision radius), ``margin`` the gap a UAV at its voxel's centre keeps to a face neighbour (half a
+    voxel minus the radius): flights through voxel centres cost nothing (not in the paper)."""
+    return float(min(max(1.0 - gap / margin, 0.0), 1.0))
+
+
+def clearance_gap(config: EnvConfig, sensor: VoxelSensor, position) -> float:
+    """``clearance_term``'s gap for a UAV at ``position``: from its collision sphere to the nearest voxel the
+    map shows statically occupied, in m (inf when none of the 27 around it is)."""
+    return sensor.static_distance(position) - config.scene.uav.collision_radius
+
+
 def step_terms(
     success: bool,
     collided: bool,
@@ -64,8 +88,10 @@ def step_terms(
     command: np.ndarray,
     revisited: bool,
     near: int = 0,
+    gap: float = math.inf,
+    margin: float = 1.0,
 ) -> dict[str, float]:
-    """Every unscaled term of one step, keyed by ``TERMS``."""
+    """Every unscaled term of one step, keyed by ``TERMS`` (``gap`` and ``margin``: ``clearance_term``'s)."""
     return {
         "goal": goal_term(success),
         "collision": collision_term(collided),
@@ -74,13 +100,14 @@ def step_terms(
         "step": step_term(command),
         "revisit": revisit_term(revisited),
         "proximity": proximity_term(near),
+        "clearance": clearance_term(gap, margin),
     }
 
 
 @dataclass(frozen=True)
 class RewardConfig:
-    """Scales of the Eq. 2 terms; the sign is in the scale (collision, time, step, revisit and proximity are
-    penalties)."""
+    """Scales of the Eq. 2 terms; the sign is in the scale (collision, time, step, revisit, proximity and
+    clearance are penalties)."""
 
     goal: float = 10.0
     collision: float = -10.0
@@ -89,6 +116,7 @@ class RewardConfig:
     step: float = -0.001
     revisit: float = 0.0
     proximity: float = 0.0
+    clearance: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):

@@ -18,6 +18,7 @@ seed, step for step.
 from __future__ import annotations
 
 from dataclasses import replace
+from math import inf
 from typing import Any, Callable, NamedTuple
 
 import gymnasium as gym
@@ -31,6 +32,7 @@ from uav_mujoco.env.config import EnvConfig, constructor_config
 from uav_mujoco.env.failures import uav_contacts
 from uav_mujoco.env.nav_env import MOVER_UPDATE
 from uav_mujoco.env.observation import observation_space, observe, step_info
+from uav_mujoco.env.rewards import clearance_gap
 from uav_mujoco.env.sensor import VoxelSensor
 from uav_mujoco.env.shield import safe_moves
 from uav_mujoco.env.spawn import Episode, goal_clearance, sample_episode, spawn_candidates
@@ -270,7 +272,10 @@ class MultiUavEnv(ParallelEnv):
                 revisited = bool(self._visited[i][voxel])
                 self._visited[i][voxel] = True
             near = self.sensors[i].dynamic_neighbours(data) if cfg.reward.proximity and not collided else 0
-            terms = rewards.step_terms(success, collided, previous, self._distance[i], commands[i], revisited, near)
+            gap = clearance_gap(cfg, self.sensors[i], position) if cfg.reward.clearance and not collided else inf
+            terms = rewards.step_terms(
+                success, collided, previous, self._distance[i], commands[i], revisited, near, gap, cfg.clearance_margin
+            )
             name = agent_name(i)
             rewards_out[name], infos[name] = self._info(i, terms, success, collision[i])
             observations[name] = self._observation(i)
