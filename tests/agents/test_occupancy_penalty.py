@@ -3,7 +3,7 @@ import pytest
 torch = pytest.importorskip("torch")
 pytest.importorskip("stable_baselines3")
 
-from uav_mujoco.agents.occupancy_penalty import occupied_share  # noqa: E402
+from uav_mujoco.agents.occupancy_penalty import move_end, occupied_share  # noqa: E402
 from uav_mujoco.agents.preset import AgentPreset  # noqa: E402
 from uav_mujoco.errors import ConfigError  # noqa: E402
 
@@ -70,11 +70,39 @@ def test_ddpg_actor_reads_the_critic_minus_the_penalty_and_keeps_it_after_loadin
     venv.close()
 
 
+def test_continuous_commands_are_penalised_where_they_end_from_the_observed_offset():
+    from uav_mujoco.agents.factory import build_model, make_vec_env
+
+    maps = one_wall((1, 0, 0))
+    offset = torch.tensor([[0.3, 0.0, 0.0]])
+    still = torch.zeros(1, 3)
+    # hovering 0.3 voxels off the centre toward a wall already weighs 0.3 on it; a waypoint action does not
+    assert float(occupied_share(maps, move_end({"offset": offset}, still, 1.0), 0)[0]) == pytest.approx(0.3)
+    assert float(occupied_share(maps, move_end({"offset": offset}, still, 0.0), 0)[0]) == 0.0
+    toward = move_end({"offset": offset}, torch.tensor([[0.5, 0.0, 0.0]]), 2.0)
+    assert toward.tolist() == [[1.0, 0.0, 0.0]]  # clamped to the neighbour voxel
+    changes = {"action_mode": "continuous", "env": {"observe_offset": True}}
+    preset = penalised_preset(hyperparameters={"buffer_size": 2000}).with_changes(changes)
+    assert preset.occupancy_reach == pytest.approx(2.5 * 0.2 / 0.5)  # the tuned preset's 2.5 m/s, 0.2 s, 0.5 m
+    venv = make_vec_env("perm2", preset, 0)
+    model = build_model(preset, venv, 0)
+    assert model.occupancy_reach == pytest.approx(1.0)
+    model.learn(total_timesteps=120)
+    batch = model.replay_buffer.sample(32)
+    actions = torch.rand(32, 3) * 2 - 1
+    with torch.no_grad():
+        plain = type(model.critic).q1_forward(model.critic, batch.observations, actions)
+        ends = (batch.observations["offset"] + actions).clamp(-1, 1)
+        share = occupied_share(batch.observations["map"], ends, 1).unsqueeze(1)
+        assert torch.allclose(model.critic.q1_forward(batch.observations, actions), plain - 30.0 * share)
+    venv.close()
+
+
 @pytest.mark.parametrize(
     "changes, message",
     [
         ({"hyperparameters": {"occupancy_penalty": -1.0}}, "hyperparameters.occupancy_penalty=-1.0 is invalid"),
-        ({"action_mode": "continuous"}, "needs moves to known voxels: action_mode 'waypoint' with"),
+        ({"action_mode": "continuous"}, "with action_mode 'continuous' needs env.observe_offset = true"),
         ({"env": {"waypoint_origin": "position", "waypoint_snap": False}}, "waypoint_origin='position'"),
         ({"map_channels": ["visited"]}, "needs the 'occupancy' map channel; map_channels=['visited']"),
         ({"policy": {"share_extractor": True}}, "invalid with policy.share_extractor = true"),

@@ -18,7 +18,7 @@ from torch import nn
 
 from uav_mujoco.agents.collision_replay import CollisionReplayBuffer
 from uav_mujoco.agents.extractor import VoxelExtractor
-from uav_mujoco.agents.occupancy_penalty import occupied_share
+from uav_mujoco.agents.occupancy_penalty import move_end, occupied_share
 from uav_mujoco.agents.preset import DEFAULT_CONV2_PADDING, AgentPreset, DDPGHyperparameters, PPOHyperparameters
 from uav_mujoco.agents.seeds import ENV_SEED_STRIDE
 
@@ -48,11 +48,13 @@ class DDPGTwoRates(DDPG):
         target_noise_clip: float = 0.0,
         occupancy_penalty: float = 0.0,
         occupancy_channel: int = 0,
+        occupancy_reach: float = 0.0,
         **kwargs,
     ):
         self.critic_learning_rate = critic_learning_rate
         self.occupancy_penalty = float(occupancy_penalty)  # before super().__init__, which calls _setup_model
         self.occupancy_channel = int(occupancy_channel)
+        self.occupancy_reach = float(occupancy_reach)
         super().__init__(*args, **kwargs)
         # TD3's other two fixes, off by default (DDPG): the actor and the targets updated every
         # ``policy_delay`` critic steps, and clipped Gaussian noise on the target action
@@ -86,10 +88,10 @@ class DDPGTwoRates(DDPG):
         """The actor loss reads ``critic.q1_forward`` (SB3's TD3, and nothing else does): from here on it
         returns the critic's value minus the occupancy penalty."""
         q1 = type(critic).q1_forward.__get__(critic)
-        scale, channel = self.occupancy_penalty, self.occupancy_channel
+        scale, channel, reach = self.occupancy_penalty, self.occupancy_channel, self.occupancy_reach
 
         def penalised(observations, actions):
-            share = occupied_share(observations["map"], actions, channel)
+            share = occupied_share(observations["map"], move_end(observations, actions, reach), channel)
             if hasattr(self, "_logger"):  # set by learn(); a loaded model may be queried before
                 self.logger.record("train/occupied_share", float(share.detach().mean()))
             return q1(observations, actions) - scale * share.unsqueeze(1)
@@ -214,6 +216,8 @@ def hyperparameters(preset: AgentPreset) -> dict[str, Any]:
     hyper.pop("gradient_steps_continued", None)
     if hyper.get("occupancy_penalty", 0.0) > 0.0:
         hyper["occupancy_channel"] = preset.occupancy_channel
+        if preset.action_mode == "continuous":
+            hyper["occupancy_reach"] = preset.occupancy_reach
     return hyper
 
 

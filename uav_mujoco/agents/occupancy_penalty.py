@@ -9,7 +9,11 @@ that has seen few collisions is smooth where the true value drops off a cliff.
 In the waypoint mode with the voxel origin, a saturated action component moves one voxel along its axis;
 ``occupied_share`` spreads an action u over the 27 neighbour moves with trilinear weights (per axis
 max(0, -u), 1 - |u|, max(0, u) for the moves -1, 0, +1; weight 1 on the lattice point a snapped move
-rounds to when u lies on it) and sums the weights of the occupied ones. ``DDPGTwoRates`` subtracts
+rounds to when u lies on it) and sums the weights of the occupied ones. For continuous velocity commands
+(with ``observe_offset``, so that the actor knows where in its voxel it is) the point spread is where the
+command would end the step if flown at its speed from the UAV's offset, ``move_end``: offset + u times the
+voxels one action unit moves in a step (``EnvConfig.action_reach`` / voxel); a point off the voxel centre
+toward an occupied neighbour then weighs on it, which is the grazing a continuous UAV does. ``DDPGTwoRates`` subtracts
 ``occupancy_penalty`` times it from the critic's value in the actor loss only, so the critic still learns
 the environment's returns and the actor is pushed, with a direct gradient, off moves into walls.
 """
@@ -32,3 +36,12 @@ def occupied_share(maps: th.Tensor, actions: th.Tensor, channel: int) -> th.Tens
     occupied = occupied_neighbours(maps, channel).reshape(-1, 3, 3, 3).to(actions.dtype)
     w = axis_weights(actions.clamp(-1.0, 1.0))
     return th.einsum("bi,bj,bk,bijk->b", w[:, 0], w[:, 1], w[:, 2], occupied)
+
+
+def move_end(observations: dict[str, th.Tensor], actions: th.Tensor, reach: float) -> th.Tensor:
+    """(B, 3) in [-1, 1]: where a move ends relative to the UAV's voxel centre, in voxels: the action itself
+    for waypoints from the voxel centre (``reach`` 0), otherwise the observed offset plus ``reach`` voxels
+    per action unit (continuous velocity commands), clamped to the 27 voxels around the UAV."""
+    if reach == 0.0:
+        return actions
+    return (observations["offset"].to(actions.dtype) + reach * actions).clamp(-1.0, 1.0)

@@ -35,7 +35,14 @@ from uav_mujoco.agents.hyperparameters import (
     PolicyNetwork,
     PPOHyperparameters,
 )
-from uav_mujoco.env.actions import ALGORITHMS, WAYPOINT, check_action_mode, check_algorithm, paper_action_mode
+from uav_mujoco.env.actions import (
+    ALGORITHMS,
+    CONTINUOUS,
+    WAYPOINT,
+    check_action_mode,
+    check_algorithm,
+    paper_action_mode,
+)
 from uav_mujoco.env.config import EnvConfig, permutation_config
 from uav_mujoco.env.rewards import TABLE_I_REWARDS, RewardConfig
 from uav_mujoco.env.sensor import MAP_CHANNELS, MapConfig
@@ -252,18 +259,36 @@ class AgentPreset:
         scale = getattr(self.hyperparameters, "occupancy_penalty", 0.0)
         if scale == 0.0:
             return
-        self._require_known_voxels(f"hyperparameters.occupancy_penalty={scale}", discrete=False)
+        option = f"hyperparameters.occupancy_penalty={scale}"
+        if self.action_mode == CONTINUOUS:
+            self._require_occupancy_channel(option)
+            if self.env.get("observe_offset") is not True:
+                raise ConfigError(
+                    f"{option} with action_mode 'continuous' needs env.observe_offset = true (where the UAV is in "
+                    f"its voxel decides which voxels a velocity command flies into)"
+                )
+        else:
+            self._require_known_voxels(option, discrete=False)
         if self.policy.share_extractor:
             raise ConfigError(
                 f"hyperparameters.occupancy_penalty={scale} is invalid with policy.share_extractor = true "
                 "(that actor loss does not read the penalised critic); set one of them off"
             )
 
+    @property
+    def occupancy_reach(self) -> float:
+        """Continuous mode: voxels per axis that an action component of 1 moves the UAV in one step."""
+        config = self.env_config("perm1")
+        return config.action_reach / config.scene.voxel_size
+
+    def _require_occupancy_channel(self, option: str) -> None:
+        if "occupancy" not in self.map_channels:
+            raise ConfigError(f"{option} needs the 'occupancy' map channel; map_channels={list(self.map_channels)}")
+
     def _require_known_voxels(self, option: str, discrete: bool) -> None:
         """An option that reads a move's target voxel from the map needs the occupancy channel and moves
         that end in known voxels (waypoints from the voxel centre, or discrete moves where ``discrete``)."""
-        if "occupancy" not in self.map_channels:
-            raise ConfigError(f"{option} needs the 'occupancy' map channel; map_channels={list(self.map_channels)}")
+        self._require_occupancy_channel(option)
         mode, origin = self.action_mode, self.env.get("waypoint_origin", "position")
         if (discrete and mode == "discrete") or (mode == WAYPOINT and origin == "voxel"):
             return
