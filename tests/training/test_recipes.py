@@ -94,7 +94,7 @@ def test_every_committed_recipe_loads_with_all_its_phases_checked():
         ),
         (
             MINIMAL.replace('algorithm = "dqn"', 'algorithm = "dqn"\nstart_from = "ppo"'),
-            "start_from='ppo' is invalid: a dqn recipe starts from the committed dqn policy",
+            "start_from='ppo' is invalid: a dqn recipe starts from a committed dqn policy ('dqn', 'multi')",
         ),
     ],
 )

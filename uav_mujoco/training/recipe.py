@@ -42,6 +42,7 @@ from typing import Any
 
 from uav_mujoco.agents.overrides import deep_update
 from uav_mujoco.agents.preset import ALGORITHMS, PRESET_FILES, AgentPreset
+from uav_mujoco.agents.pretrained import NAMED_ALGORITHMS
 from uav_mujoco.errors import ConfigError
 from uav_mujoco.training.run_config import RunConfig
 
@@ -107,10 +108,12 @@ class Recipe:
         duplicates = sorted({n for n in names if names.count(n) > 1})
         if duplicates:
             raise ConfigError(f"recipe {self.name!r}: phase name {duplicates[0]!r} is used twice; names must differ")
-        if self.start_from is not None and self.start_from != self.algorithm:
+        starts = [name for name, algorithm in NAMED_ALGORITHMS.items() if algorithm == self.algorithm]
+        if self.start_from is not None and self.start_from not in starts:
             raise ConfigError(
                 f"recipe {self.name!r} start_from={self.start_from!r} is invalid: a {self.algorithm} recipe starts "
-                f"from the committed {self.algorithm} policy ({self.algorithm!r}) or from new weights (no start_from)"
+                f"from a committed {self.algorithm} policy ({', '.join(map(repr, starts))}) or from new weights "
+                f"(no start_from)"
             )
         for k in range(len(self.phases)):
             self.run_config(k)  # each phase's own checks, before anything trains
