@@ -1,6 +1,6 @@
 """How a saved model's timeouts end: the voxels the UAV passed through in each timed-out episode's last steps.
 
-    python training/probe_timeouts.py --model results/policies/ddpg --permutation perm2 --episodes 100
+    python training/probe_timeouts.py --model results/policies/ddpg_snap --permutation perm2 --episodes 100
 
 A timeout that visits two voxels at the end is an oscillation, one voxel is a stall; more is wandering.
 Episode seeds are seed-start + i, as in ``training/evaluate.py``, so the episodes are the same ones.

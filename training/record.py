@@ -82,16 +82,16 @@ def main(argv: list[str] | None = None) -> int:
 
     p = parser()
     args = p.parse_args(argv)
-    from uav_mujoco.agents.pretrained import COMMITTED, source_error
+    from uav_mujoco.agents.pretrained import COMMITTED, EXTRA, source_error
 
     error = source_error("--model", args.model) if args.model is not None else None
     if error:
         p.error(error)
-    known = (*BASELINES, *COMMITTED)
+    known = (*BASELINES, *COMMITTED, *EXTRA)
     if args.compare is not None and args.compare not in known and not Path(args.compare).exists():
         p.error(
             f"--compare={args.compare!r} is invalid: give a baseline ({', '.join(BASELINES)}), a committed policy "
-            f"({', '.join(COMMITTED)}) or an existing model path"
+            f"({', '.join((*COMMITTED, *EXTRA))}) or an existing model path"
         )
     if args.episodes < 1:
         p.error(f"--episodes={args.episodes} is invalid: must be >= 1")

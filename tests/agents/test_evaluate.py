@@ -178,7 +178,8 @@ CLIS = {"evaluate": evaluate_cli.parse_args, "probe": probe_cli.main}
         (
             "evaluate",
             ["--model", "no/such/model.zip"],
-            "--model='no/such/model.zip' is invalid: give ppo, dqn, ddpg, multi or an existing policy folder or zip",
+            "--model='no/such/model.zip' is invalid: give ppo, dqn, ddpg, ddpg_snap, multi or an existing policy "
+            "folder or zip",
         ),
         ("evaluate", ["--baselines", "greedy", "--uavs", "0"], "--uavs='0' is invalid: every count must be from 1"),
         ("evaluate", ["--baselines", "greedy", "--uavs", "two"], "--uavs='two' is invalid: give comma-separated"),
@@ -237,7 +238,7 @@ def test_a_policy_record_from_before_presets_were_saved_still_flies_its_env(tmp_
 
     from uav_mujoco.agents.loading import MODEL_FILE
 
-    committed = ROOT / "results" / "policies" / "ddpg"
+    committed = ROOT / "results" / "policies" / "ddpg_snap"
     folder = tmp_path / "old"
     folder.mkdir()
     shutil.copy(committed / MODEL_FILE, folder / MODEL_FILE)

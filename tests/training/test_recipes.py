@@ -15,6 +15,7 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 from uav_mujoco.agents import seeds  # noqa: E402
+from uav_mujoco.agents.pretrained import NAMED_ALGORITHMS  # noqa: E402
 from uav_mujoco.errors import ConfigError  # noqa: E402
 from uav_mujoco.training import recipe as recipe_module  # noqa: E402
 from uav_mujoco.training.recipe import load_recipe, parse_recipe  # noqa: E402
@@ -24,6 +25,7 @@ ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "training" / "run_curriculum.py"
 RECIPES = ROOT / "training" / "recipes"
 COMMITTED = ("ppo", "dqn", "ddpg")
+EXTRA = ("ddpg_snap",)
 
 MINIMAL = """
 algorithm = "dqn"
@@ -49,12 +51,15 @@ def _strings(value) -> list[str]:
 
 
 def test_every_committed_recipe_loads_with_all_its_phases_checked():
-    for name in COMMITTED:
-        recipe = load_recipe(RECIPES / f"{name}.toml")
-        assert recipe.algorithm == name and recipe.torch_threads == 1 and recipe.seed == 0
+    for name in (*COMMITTED, *EXTRA):
+        recipe, algorithm = load_recipe(RECIPES / f"{name}.toml"), NAMED_ALGORITHMS[name]
+        assert recipe.algorithm == algorithm and recipe.torch_threads == 1 and recipe.seed == 0
         configs = [recipe.run_config(k) for k in range(len(recipe.phases))]
-        assert all(c.algorithms == (name,) and c.torch_threads == 1 for c in configs)
-        assert configs[0].stages[0] == "perm1"  # every recipe starts with the curriculum from new weights
+        assert all(c.algorithms == (algorithm,) and c.torch_threads == 1 for c in configs)
+        # every recipe starts with the curriculum from new weights, or from a policy whose recipe does
+        start = load_recipe(RECIPES / f"{recipe.start_from}.toml") if recipe.start_from else recipe
+        assert start.start_from is None and start.run_config(0).stages[0] == "perm1"
+    assert load_recipe(RECIPES / "ddpg.toml").preset(0).action_mode == "continuous"  # the paper's DDPG action
     for name in COMMITTED:  # the paper's own configuration, for the rows that compare
         paper = load_recipe(RECIPES / f"{name}_paper.toml")
         preset = paper.preset(0)
@@ -130,7 +135,7 @@ def _check_policy_record(run: Path, name: str) -> dict:
     meta = json.loads((run / "policy" / "policy.json").read_text())
     recipe = load_recipe(RECIPES / f"{name}.toml")
     assert meta["recipe"] == f"training/recipes/{name}.toml" and meta["recipe_sha256"] == recipe.sha256
-    assert meta["algorithm"] == name and meta["seed"] == 0 and meta["torch_threads"] == 1
+    assert meta["algorithm"] == NAMED_ALGORITHMS[name] and meta["seed"] == 0 and meta["torch_threads"] == 1
     assert [p["name"] for p in meta["phases"]] == [p.name for p in recipe.phases]
     assert meta["timesteps"] == meta["phases"][-1]["timesteps"] > 0
     assert meta["wall_time_s"] == pytest.approx(sum(p["wall_time_s"] for p in meta["phases"]), abs=0.5)
@@ -179,7 +184,7 @@ def test_the_multi_uav_recipe_runs_shortened_from_the_committed_dqn_with_per_uav
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["ppo", "ddpg"])
+@pytest.mark.parametrize("name", ["ppo", "ddpg", "ddpg_snap"])
 def test_the_other_recipes_run_end_to_end_shortened(tmp_path, name):
     run = _smoke(name, tmp_path)
     _check_policy_record(run, name)
@@ -308,12 +313,12 @@ def test_same_seed_and_default_threads_give_the_same_eval_csv_beside_a_busy_proc
 
 
 # -- policies that load with their env --------------------------------------------------------------
-@pytest.mark.parametrize("name", COMMITTED)
+@pytest.mark.parametrize("name", (*COMMITTED, *EXTRA))
 def test_each_committed_policy_loads_by_name_and_flies_its_own_env(name):
     import uav_mujoco
 
     policy = uav_mujoco.load_policy(name)
-    assert policy.algorithm == name
+    assert policy.algorithm == NAMED_ALGORITHMS[name]
     env = policy.make_env("perm6")
     assert env.observation_space == policy.model.observation_space
     obs, _ = env.reset(seed=seeds.SPLIT_START["validation"])
@@ -342,7 +347,7 @@ def test_load_policy_errors_list_what_is_valid(tmp_path):
 
 
 def test_committed_policy_records_name_their_recipe_and_hold_no_machine_path():
-    for name in (*COMMITTED, "multi"):
+    for name in (*COMMITTED, *EXTRA, "multi"):
         meta = json.loads((ROOT / "results" / "policies" / name / "policy.json").read_text())
         assert meta["recipe"] == f"training/recipes/{name}.toml"
         assert meta["recipe_sha256"] == load_recipe(RECIPES / f"{name}.toml").sha256, f"{name}: recipe changed"
