@@ -185,7 +185,7 @@ def test_init_from_is_checked_where_it_enters(tmp_path):
         _checked(algorithms=("dqn",), init_from=str(tmp_path / "missing.zip"))
     other = _curriculum(tmp_path, "b", "perm2", "--init-from", source, "--map-channels", "occupancy")
     assert other.returncode == 2
-    assert "does not fit this run's dqn envs (Observation spaces do not match" in other.stderr
+    assert "does not fit this run's dqn envs (the observation differs in ['map']" in other.stderr
     # its weights keep their own network: a preset asking for another one is refused, not ignored
     for change, message in (
         ({"conv2_padding": 0}, "built with policy.conv2_padding=1, this run's preset asks policy.conv2_padding=0"),

@@ -42,9 +42,8 @@ def added_inputs(source: gym.spaces.Dict, target: gym.spaces.Dict) -> list[str]:
     changed = [k for k in source.spaces if k not in target.spaces or source[k] != target[k]]
     if changed or not added or not set(added) <= keys:
         raise ConfigError(
-            f"the observation differs in {sorted(changed + [k for k in added if k not in keys])}: a model can only "
-            f"start a run whose observation adds vector inputs ({', '.join(sorted(keys)) or 'none'}) to its own; "
-            f"train with the map_channels and env settings it was trained with (its policy.json)"
+            f"the observation differs in {sorted(changed + [k for k in added if k not in keys])}; a model can only "
+            f"start a run whose observation is its own or adds vector inputs ({', '.join(sorted(keys)) or 'none'})"
         )
     return added
 

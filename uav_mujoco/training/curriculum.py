@@ -169,8 +169,8 @@ class AlgorithmRun:
             if widened is None:
                 return self._load(path, venv, rebase=True)
             self.reporter.line(
-                f"init_from: the observation adds {', '.join(widened[1])}: "
-                f"their input weights start at zero (uav_mujoco/agents/widen.py)"
+                f"init_from: the observation adds {', '.join(widened[1])}; the new inputs' weights start at zero "
+                f"(uav_mujoco/agents/widen.py)"
             )
             return widened[0]
         except ValueError as error:  # SB3: "Observation spaces do not match" and the like
