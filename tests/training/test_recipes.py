@@ -114,7 +114,7 @@ def test_cli_recipe_errors_are_one_line_before_training(tmp_path):
     assert (
         missing.returncode == 2
         and "no such file; recipes in" in missing.stderr
-        and "ddpg, ddpg_paper, dqn" in missing.stderr
+        and "ddpg, ddpg_paper, ddpg_snap, dqn" in missing.stderr
     )
     mixed = _cli("--recipe", str(RECIPES / "dqn.toml"), "--algo", "dqn", cwd=tmp_path)
     assert mixed.returncode == 2 and "--algo cannot go with a recipe run" in mixed.stderr
