@@ -5,7 +5,15 @@ from flights import facing_a_wall
 
 from uav_mujoco import UavNavEnv
 from uav_mujoco.env.actions import DIRECTIONS, HOVER, direction_index
-from uav_mujoco.env.shield import filter_velocity, masked_argmax, nearest_safe_move, safe_moves
+from uav_mujoco.env.shield import (
+    box_distances,
+    filter_velocity,
+    flown_points,
+    masked_argmax,
+    nearest_safe_move,
+    safe_moves,
+    safe_velocity,
+)
 
 
 def _window(*occupied):
@@ -51,6 +59,32 @@ def test_a_shielded_flight_at_a_wall_stops_short_of_it():
         _, _, terminated, _, info = env.step(masked_argmax(preferences, mask))
         assert info["collision"] == "none"
     assert not mask[direction_index(direction)]  # it ended in front of the wall, the move refused
+
+
+def test_the_velocity_shield_predicts_the_flight_and_keeps_the_sphere_off_mapped_walls():
+    env = UavNavEnv(permutation="perm1", action_mode="continuous", command_speed=2.5)
+    env.reset(seed=0)
+    limits = env.config.velocity_limits
+    rng = np.random.default_rng(0)
+    for _ in range(10):  # the servo model's step against the physics (in the empty arena)
+        u, start, velocity = rng.uniform(-1, 1, 3), env.position, env.velocity
+        predicted = flown_points(u[None], velocity, limits)[0, env.config.substeps - 1]
+        env.step(u.astype(np.float32))
+        assert np.linalg.norm(env.position - start - predicted) < 0.02
+    wall = _window((1, -1, 0), (1, 0, 0), (1, 1, 0))  # a wall one voxel ahead along +x
+    still = np.zeros(3)
+    into = safe_velocity(np.array([1.0, 0.3, 0.0]), still, still, wall, limits)
+    assert into[0] < 1.0  # full speed at the wall is refused; what is chosen flies clear of it
+    flown = flown_points(into[None], still, limits)[0]
+    assert box_distances(flown, wall[5:10, 5:10, 5:10], limits.voxel).min() >= limits.radius + limits.margin
+    assert np.array_equal(safe_velocity(np.array([-1.0, 0.3, 0.0]), still, still, wall, limits), [-1.0, 0.3, 0.0])
+    free = np.zeros((15, 15, 15), dtype=np.uint8)
+    assert np.array_equal(safe_velocity(np.array([1.0, 1.0, 1.0]), still, still, free, limits), [1.0, 1.0, 1.0])
+    # flying at the wall at full speed, it brakes or turns: no candidate that reaches the wall is chosen
+    fast = np.array([2.5, 0.0, 0.0])
+    chosen = safe_velocity(np.array([1.0, 0.0, 0.0]), np.array([0.05, 0.0, 0.0]), fast, wall, limits)
+    flown = np.array([0.05, 0, 0]) + flown_points(chosen[None], fast, limits)[0]
+    assert box_distances(flown, wall[5:10, 5:10, 5:10], 0.5).min() >= limits.radius + limits.margin or not chosen.any()
 
 
 def test_evaluate_shield_adds_a_shielded_row_per_model(tmp_path):

@@ -4,7 +4,9 @@ to the moves the UAV's map shows free.
 - discrete mode (DQN, PPO): the arg-max of the Q-values (DQN) or the action logits (PPO) over the allowed
   moves;
 - snapped waypoints (the committed DDPG): the allowed move nearest to the actor's action;
-- velocity commands and unsnapped waypoints: ``shield.filter_velocity`` on the actor's action.
+- velocity commands (the committed DDPG): ``shield.safe_velocity``, the command nearest to the actor's whose
+  predicted flight keeps the UAV's sphere clear of the voxels its map shows occupied;
+- unsnapped waypoints: ``shield.filter_velocity`` on the actor's action.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import numpy as np
 import torch as th
 
 from uav_mujoco.env.actions import CONTINUOUS, DIRECTIONS, DISCRETE
-from uav_mujoco.env.shield import filter_velocity, masked_argmax, nearest_safe_move
+from uav_mujoco.env.shield import filter_velocity, masked_argmax, nearest_safe_move, safe_velocity
 
 
 def shielded(policy: Any, env) -> Callable[[dict], np.ndarray]:
@@ -23,6 +25,7 @@ def shielded(policy: Any, env) -> Callable[[dict], np.ndarray]:
     nav = env.unwrapped
     mode = nav.config.action_mode
     model, vec_normalize = policy.loaded.model, policy.loaded.vec_normalize
+    limits = nav.config.velocity_limits
 
     def preferences(obs: dict) -> np.ndarray:
         batch = {k: np.asarray(v)[None] for k, v in obs.items()}
@@ -40,7 +43,13 @@ def shielded(policy: Any, env) -> Callable[[dict], np.ndarray]:
         if mode == DISCRETE:
             return np.asarray(masked_argmax(preferences(obs), nav.action_masks()))
         action = np.asarray(policy.predict(obs), dtype=np.float32)
-        if mode != CONTINUOUS and nav.config.waypoint_snap:
+        if mode == CONTINUOUS:
+            # the window is centred on the voxel of the body's position at the last kinematics pass
+            window_centre = nav.scene.grid.centre_of(nav.sensor.centre_index(nav.data.xpos[nav.sensor.uav_body]))
+            offset = nav.position - window_centre
+            command = safe_velocity(action, offset, nav.velocity, nav.occupancy_window(), limits)
+            return command.astype(np.float32)
+        if nav.config.waypoint_snap:
             return DIRECTIONS[nearest_safe_move(action.astype(np.float64), nav.action_masks())].astype(np.float32)
         return filter_velocity(action, nav.occupancy_window()).astype(np.float32)
 

@@ -9,6 +9,7 @@ from typing import Any
 from uav_mujoco.env.actions import MODE_NAMES, WAYPOINT_ORIGINS, check_algorithm, paper_action_mode
 from uav_mujoco.env.rewards import RewardConfig
 from uav_mujoco.env.sensor import MapConfig
+from uav_mujoco.env.shield import VelocityLimits
 from uav_mujoco.errors import check_choice, check_int_range, check_non_negative, check_positive, fail
 from uav_mujoco.scene.config import SceneConfig
 
@@ -155,6 +156,20 @@ class EnvConfig:
     def period(self) -> float:
         """Seconds per env step: ``control_period``, or the action mode's default when it is None."""
         return DEFAULT_PERIODS[self.action_mode] if self.control_period is None else float(self.control_period)
+
+    @property
+    def velocity_limits(self) -> VelocityLimits:
+        """The UAV and step figures the velocity-command shield predicts a flight with."""
+        uav = self.scene.uav
+        return VelocityLimits(
+            voxel=self.scene.voxel_size,
+            radius=uav.collision_radius,
+            speed=self.speed_scale,
+            period=self.period,
+            max_acceleration=uav.max_acceleration,
+            time_constant=uav.mass / uav.velocity_gain,
+            timestep=self.scene.timestep,
+        )
 
     @property
     def clearance_margin(self) -> float:
