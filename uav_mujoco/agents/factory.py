@@ -18,7 +18,7 @@ from torch import nn
 
 from uav_mujoco.agents.collision_replay import CollisionReplayBuffer
 from uav_mujoco.agents.extractor import VoxelExtractor
-from uav_mujoco.agents.occupancy_penalty import move_end, occupied_share
+from uav_mujoco.agents.occupancy_penalty import move_end, occupied_share, path_contact, servo_end
 from uav_mujoco.agents.preset import DEFAULT_CONV2_PADDING, AgentPreset, DDPGHyperparameters, PPOHyperparameters
 from uav_mujoco.agents.seeds import ENV_SEED_STRIDE
 
@@ -49,12 +49,16 @@ class DDPGTwoRates(DDPG):
         occupancy_penalty: float = 0.0,
         occupancy_channel: int = 0,
         occupancy_reach: float = 0.0,
+        occupancy_sphere: float = 0.0,
+        occupancy_servo: dict[str, float] | None = None,
         **kwargs,
     ):
         self.critic_learning_rate = critic_learning_rate
         self.occupancy_penalty = float(occupancy_penalty)  # before super().__init__, which calls _setup_model
         self.occupancy_channel = int(occupancy_channel)
         self.occupancy_reach = float(occupancy_reach)
+        self.occupancy_sphere = float(occupancy_sphere)  # voxels; 0: the trilinear share
+        self.occupancy_servo = occupancy_servo  # VelocityLimits' fields: the end point as the servo flies it
         super().__init__(*args, **kwargs)
         # TD3's other two fixes, off by default (DDPG): the actor and the targets updated every
         # ``policy_delay`` critic steps, and clipped Gaussian noise on the target action
@@ -89,9 +93,15 @@ class DDPGTwoRates(DDPG):
         returns the critic's value minus the occupancy penalty."""
         q1 = type(critic).q1_forward.__get__(critic)
         scale, channel, reach = self.occupancy_penalty, self.occupancy_channel, self.occupancy_reach
+        sphere, servo = self.occupancy_sphere, getattr(self, "occupancy_servo", None)
 
         def penalised(observations, actions):
-            share = occupied_share(observations["map"], move_end(observations, actions, reach), channel)
+            if sphere > 0.0:
+                share = path_contact(observations, actions, reach, channel, sphere)
+            elif servo:
+                share = occupied_share(observations["map"], servo_end(observations, actions, servo), channel)
+            else:
+                share = occupied_share(observations["map"], move_end(observations, actions, reach), channel)
             if hasattr(self, "_logger"):  # set by learn(); a loaded model may be queried before
                 self.logger.record("train/occupied_share", float(share.detach().mean()))
             return q1(observations, actions) - scale * share.unsqueeze(1)
@@ -214,10 +224,15 @@ def hyperparameters(preset: AgentPreset) -> dict[str, Any]:
     hyper = asdict(preset.hyperparameters)
     hyper.pop("weight_decay", None)
     hyper.pop("gradient_steps_continued", None)
+    sphere, servo = hyper.pop("occupancy_sphere", 0.0), hyper.pop("occupancy_servo", 0)
     if hyper.get("occupancy_penalty", 0.0) > 0.0:
         hyper["occupancy_channel"] = preset.occupancy_channel
         if preset.action_mode == "continuous":
             hyper["occupancy_reach"] = preset.occupancy_reach
+        if sphere > 0.0:
+            hyper["occupancy_sphere"] = preset.occupancy_sphere_voxels
+        if servo:
+            hyper["occupancy_servo"] = asdict(preset.env_config("perm1").velocity_limits)
     return hyper
 
 

@@ -90,12 +90,21 @@ class DDPGHyperparameters:
     target_noise_clip: float = 0.0
     occupancy_penalty: float = 0.0
     """Actor-loss cost of moves aimed at occupied voxels (``occupancy_penalty.py``; waypoints, voxel origin)."""
+    occupancy_sphere: float = 0.0
+    """Continuous commands: the radius in m of the sphere whose contact with mapped voxels along the
+    command's step the penalty costs (``occupancy_penalty.sphere_contact``); 0: the end point's share."""
+    occupancy_servo: int = 0
+    """Continuous commands, 1: the end point the penalty reads is where the velocity servo flies the UAV
+    from its observed velocity (``occupancy_penalty.servo_end``); 0: offset + reach * u."""
 
     def __post_init__(self) -> None:
         _check_numbers(self, "hyperparameters")
         _at_least(self, "hyperparameters", ("batch_size", "buffer_size", "train_freq", "policy_delay"), 1)
         _check_continued(self)
-        for name in ("target_policy_noise", "target_noise_clip", "occupancy_penalty", "weight_decay"):
+        names = ("target_policy_noise", "target_noise_clip", "occupancy_penalty", "occupancy_sphere", "weight_decay")
+        if self.occupancy_servo not in (0, 1):
+            raise ConfigError(f"hyperparameters.occupancy_servo={self.occupancy_servo!r} is invalid: must be 0 or 1")
+        for name in names:
             if getattr(self, name) < 0:
                 raise ConfigError(
                     f"hyperparameters.{name}={getattr(self, name)!r} is invalid: must be a finite number >= 0"

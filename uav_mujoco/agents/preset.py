@@ -257,6 +257,20 @@ class AgentPreset:
 
     def _check_occupancy_penalty(self) -> None:
         scale = getattr(self.hyperparameters, "occupancy_penalty", 0.0)
+        sphere = getattr(self.hyperparameters, "occupancy_sphere", 0.0)
+        if sphere > 0.0 and (scale == 0.0 or self.action_mode != CONTINUOUS):
+            raise ConfigError(
+                f"hyperparameters.occupancy_sphere={sphere} shapes the occupancy penalty on continuous velocity "
+                f"commands: it needs hyperparameters.occupancy_penalty > 0 (got {scale}) and action_mode "
+                f"'continuous' (got {self.action_mode!r}); set it to 0 otherwise"
+            )
+        servo = getattr(self.hyperparameters, "occupancy_servo", 0)
+        if servo and (scale == 0.0 or self.action_mode != CONTINUOUS or self.env.get("observe_velocity") is not True):
+            raise ConfigError(
+                f"hyperparameters.occupancy_servo={servo} needs hyperparameters.occupancy_penalty > 0 (got {scale}), "
+                f"action_mode 'continuous' (got {self.action_mode!r}) and env.observe_velocity = true (the servo "
+                "starts from the observed velocity); set it to 0 otherwise"
+            )
         if scale == 0.0:
             return
         option = f"hyperparameters.occupancy_penalty={scale}"
@@ -280,6 +294,12 @@ class AgentPreset:
         """Continuous mode: voxels per axis that an action component of 1 moves the UAV in one step."""
         config = self.env_config("perm1")
         return config.action_reach / config.scene.voxel_size
+
+    @property
+    def occupancy_sphere_voxels(self) -> float:
+        """``hyperparameters.occupancy_sphere`` in voxels (0 where the preset has none)."""
+        sphere = getattr(self.hyperparameters, "occupancy_sphere", 0.0)
+        return sphere / self.env_config("perm1").scene.voxel_size
 
     def _require_occupancy_channel(self, option: str) -> None:
         if "occupancy" not in self.map_channels:
