@@ -93,7 +93,7 @@ class DDPGTwoRates(DDPG):
         returns the critic's value minus the occupancy penalty."""
         q1 = type(critic).q1_forward.__get__(critic)
         scale, channel, reach = self.occupancy_penalty, self.occupancy_channel, self.occupancy_reach
-        sphere, servo = self.occupancy_sphere, getattr(self, "occupancy_servo", None)
+        sphere, servo = self.occupancy_sphere, self.occupancy_servo
 
         def penalised(observations, actions):
             if sphere > 0.0:

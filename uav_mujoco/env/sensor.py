@@ -24,23 +24,18 @@ every quarter voxel); occluded voxels read 0 there and 1 in ``occluded``.
 from __future__ import annotations
 
 import functools
-import itertools
-import math
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
+from uav_mujoco.env.shield import box_distances
 from uav_mujoco.errors import check_int_range, fail
 from uav_mujoco.lattice.compiled import kernels
 from uav_mujoco.lattice.grid import VoxelGrid
 from uav_mujoco.lattice.occupancy import sphere_voxels, voxelise
 
 MAP_CHANNELS = ("occupancy", "movers", "previous", "occluded", "visited", "revisited")
-
-
-_NEIGHBOUR_STEPS = np.array(list(itertools.product((-1, 0, 1), repeat=3)), dtype=int)
-"""Lattice steps to the 27 voxels of a 3x3x3 block, in the order of its C-order ravel."""
 
 
 @dataclass(frozen=True)
@@ -181,13 +176,11 @@ class VoxelSensor:
         """Distance in m from ``position`` to the nearest statically occupied voxel (its box) among the 27
         around the voxel it is in, outside the arena counting occupied as in the map; inf when all are free,
         0 inside one. The clearance reward term's input."""
-        c = self.centre_index(position) + self._half  # the voxel in the padded lattice
-        block = self._padded[c[0] - 1 : c[0] + 2, c[1] - 1 : c[1] + 2, c[2] - 1 : c[2] + 2].reshape(-1).astype(bool)
-        if not block.any():
-            return math.inf
-        centres = self.grid.centre_of(c - self._half + _NEIGHBOUR_STEPS[block])
-        outside = np.abs(np.asarray(position, dtype=np.float64) - centres) - self.grid.voxel / 2
-        return float(np.sqrt((np.maximum(outside, 0.0) ** 2).sum(axis=1)).min())
+        centre = self.centre_index(position)
+        c = centre + self._half  # the voxel in the padded lattice
+        block = self._padded[c[0] - 1 : c[0] + 2, c[1] - 1 : c[1] + 2, c[2] - 1 : c[2] + 2].astype(bool)
+        offset = np.asarray(position, dtype=np.float64) - self.grid.centre_of(centre)
+        return float(box_distances(offset, block, self.grid.voxel))
 
     def dynamic_neighbours(self, data: mujoco.MjData) -> int:
         """How many of the 26 voxels around the UAV's voxel the dynamic geoms (movers, other UAVs) occupy
