@@ -185,6 +185,27 @@ def test_offset_observation_locates_the_uav_inside_its_voxel():
         UavNavEnv(permutation="perm1", observe_offset=1)
 
 
+def test_the_map_is_centred_on_the_voxel_the_offset_is_measured_in():
+    """After every step the body poses the sensor builds the map from are the UAV's qpos, not the last
+    physics step's start (a velocity command moves the UAV about 5 cm a physics step: before the poses were
+    brought up to date, about a fifth of steps had the map one voxel off the offset's)."""
+    env = UavNavEnv(permutation="perm2", algorithm="ddpg", observe_offset=True)
+    env.reset(seed=3)
+    rng = np.random.default_rng(1)
+    crossings = 0
+    for _ in range(60):
+        before = env.sensor.centre_index(env.position)
+        obs, _, terminated, truncated, _ = env.step(rng.uniform(-1.0, 1.0, 3))
+        now = env.sensor.centre_index(env.position)
+        crossings += int(np.any(now != before))
+        assert np.allclose(env.data.xpos[env.sensor.uav_body], env.position)
+        window_centre = env.scene.grid.centre_of(env.sensor.centre_index(env.data.xpos[env.sensor.uav_body]))
+        assert np.allclose(window_centre + obs["offset"] * env.scene.grid.voxel, env.position, atol=1e-5)
+        if terminated or truncated:
+            env.reset(seed=4)
+    assert crossings >= 10  # the steps did cross voxel faces, where the two used to part
+
+
 def test_velocity_observation_is_optional():
     assert "velocity" not in UavNavEnv(permutation="perm1").observation_space.spaces
     env = UavNavEnv(permutation="perm1", action_mode="continuous", observe_velocity=True)

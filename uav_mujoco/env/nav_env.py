@@ -182,6 +182,9 @@ class UavNavEnv(gym.Env):
                 collision = self._collision_kind()
                 if collision != "none":
                     break
+        # mj_step leaves body and geom poses at the last substep's start: bring them to qpos, so that the
+        # map (built from data.xpos) is centred on the voxel obs["offset"] is measured in
+        mujoco.mj_kinematics(model, data)
         position = self.position
         self._path_length += float(np.linalg.norm(position - start))
         previous, self._distance = self._distance, float(np.linalg.norm(self.episode.goal - position))

@@ -256,6 +256,8 @@ class MultiUavEnv(ParallelEnv):
                 for i in crashed:  # it stays where it hit until the step ends, then leaves the arena
                     data.ctrl[scene.uav_ctrl_of[i]] = 0.0
                     data.qvel[scene.uav_dof_of[i]] = 0.0
+        # mj_step leaves body and geom poses at the last substep's start: bring them to qpos (the maps)
+        mujoco.mj_kinematics(model, data)
         self._steps[moving] += 1
         self.crashes = {agent_name(i): crash for i, crash in ends.items()}
         observations, rewards_out, terminations, truncations, infos = {}, {}, {}, {}, {}
