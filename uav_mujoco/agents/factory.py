@@ -21,6 +21,8 @@ from uav_mujoco.agents.extractor import VoxelExtractor
 from uav_mujoco.agents.occupancy_penalty import move_end, occupied_share, path_contact, servo_end
 from uav_mujoco.agents.preset import DEFAULT_CONV2_PADDING, AgentPreset, DDPGHyperparameters, PPOHyperparameters
 from uav_mujoco.agents.seeds import ENV_SEED_STRIDE
+from uav_mujoco.agents.shield_target import shield_gap
+from uav_mujoco.env.shield import VelocityLimits
 
 
 class DDPGTwoRates(DDPG):
@@ -36,7 +38,10 @@ class DDPGTwoRates(DDPG):
 
     With ``occupancy_penalty`` > 0 (not in the paper; ``occupancy_penalty.py``) the actor loss also costs
     that many reward units per unit of the action's weight on neighbour voxels the map's occupancy channel
-    (index ``occupancy_channel``) marks occupied; the critic's own loss is untouched.
+    (index ``occupancy_channel``) marks occupied; the critic's own loss is untouched. With ``shield_target``
+    > 0 (velocity commands; ``shield_target.py``) it also costs that many units per squared action unit of
+    the gap between the actor's command and the velocity shield's command for it (``shield_limits``: the
+    fields of ``env.shield.VelocityLimits``).
     """
 
     def __init__(
@@ -51,6 +56,8 @@ class DDPGTwoRates(DDPG):
         occupancy_reach: float = 0.0,
         occupancy_sphere: float = 0.0,
         occupancy_servo: dict[str, float] | None = None,
+        shield_target: float = 0.0,
+        shield_limits: dict[str, float] | None = None,
         **kwargs,
     ):
         self.critic_learning_rate = critic_learning_rate
@@ -59,6 +66,8 @@ class DDPGTwoRates(DDPG):
         self.occupancy_reach = float(occupancy_reach)
         self.occupancy_sphere = float(occupancy_sphere)  # voxels; 0: the trilinear share
         self.occupancy_servo = occupancy_servo  # VelocityLimits' fields: the end point as the servo flies it
+        self.shield_target = float(shield_target)
+        self.shield_limits = shield_limits  # VelocityLimits' fields, for the shield the actor is pulled toward
         super().__init__(*args, **kwargs)
         # TD3's other two fixes, off by default (DDPG): the actor and the targets updated every
         # ``policy_delay`` critic steps, and clipped Gaussian noise on the target action
@@ -69,7 +78,7 @@ class DDPGTwoRates(DDPG):
     def _setup_model(self) -> None:
         super()._setup_model()
         policy: Any = self.policy
-        if self.occupancy_penalty > 0.0:
+        if self.occupancy_penalty > 0.0 or getattr(self, "shield_target", 0.0) > 0.0:
             self._penalise_occupied_moves(policy.critic)
         if not policy.share_features_extractor:
             return
@@ -90,12 +99,22 @@ class DDPGTwoRates(DDPG):
 
     def _penalise_occupied_moves(self, critic: Any) -> None:
         """The actor loss reads ``critic.q1_forward`` (SB3's TD3, and nothing else does): from here on it
-        returns the critic's value minus the occupancy penalty."""
+        returns the critic's value minus the occupancy penalty and the shield-target term."""
         q1 = type(critic).q1_forward.__get__(critic)
         scale, channel, reach = self.occupancy_penalty, self.occupancy_channel, self.occupancy_reach
         sphere, servo = self.occupancy_sphere, self.occupancy_servo
+        pull = getattr(self, "shield_target", 0.0)
+        limits = VelocityLimits(**self.shield_limits) if pull > 0.0 and self.shield_limits else None
 
         def penalised(observations, actions):
+            value = q1(observations, actions)
+            if limits is not None:
+                gap = shield_gap(observations, actions, channel, limits)
+                if hasattr(self, "_logger"):
+                    self.logger.record("train/shield_gap", float(gap.detach().mean()))
+                value = value - pull * gap.unsqueeze(1)
+            if scale == 0.0:
+                return value
             if sphere > 0.0:
                 share = path_contact(observations, actions, reach, channel, sphere)
             elif servo:
@@ -104,7 +123,7 @@ class DDPGTwoRates(DDPG):
                 share = occupied_share(observations["map"], move_end(observations, actions, reach), channel)
             if hasattr(self, "_logger"):  # set by learn(); a loaded model may be queried before
                 self.logger.record("train/occupied_share", float(share.detach().mean()))
-            return q1(observations, actions) - scale * share.unsqueeze(1)
+            return value - scale * share.unsqueeze(1)
 
         critic.q1_forward = penalised
 
@@ -233,6 +252,11 @@ def hyperparameters(preset: AgentPreset) -> dict[str, Any]:
             hyper["occupancy_sphere"] = preset.occupancy_sphere_voxels
         if servo:
             hyper["occupancy_servo"] = asdict(preset.env_config("perm1").velocity_limits)
+    if hyper.get("shield_target", 0.0) > 0.0:
+        hyper["occupancy_channel"] = preset.occupancy_channel
+        hyper["shield_limits"] = asdict(preset.env_config("perm1").velocity_limits)
+    else:
+        hyper.pop("shield_target", None)
     return hyper
 
 

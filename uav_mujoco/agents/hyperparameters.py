@@ -96,12 +96,16 @@ class DDPGHyperparameters:
     occupancy_servo: int = 0
     """Continuous commands, 1: the end point the penalty reads is where the velocity servo flies the UAV
     from its observed velocity (``occupancy_penalty.servo_end``); 0: offset + reach * u."""
+    shield_target: float = 0.0
+    """Continuous commands: actor-loss cost per squared action unit of the gap between the actor's command
+    and the command the velocity shield would fly in its place (``shield_target.py``); 0: off."""
 
     def __post_init__(self) -> None:
         _check_numbers(self, "hyperparameters")
         _at_least(self, "hyperparameters", ("batch_size", "buffer_size", "train_freq", "policy_delay"), 1)
         _check_continued(self)
-        names = ("target_policy_noise", "target_noise_clip", "occupancy_penalty", "occupancy_sphere", "weight_decay")
+        names: tuple[str, ...] = ("target_policy_noise", "target_noise_clip", "occupancy_penalty", "occupancy_sphere")
+        names += ("weight_decay", "shield_target")
         if self.occupancy_servo not in (0, 1):
             raise ConfigError(f"hyperparameters.occupancy_servo={self.occupancy_servo!r} is invalid: must be 0 or 1")
         for name in names:

@@ -271,6 +271,7 @@ class AgentPreset:
                 f"action_mode 'continuous' (got {self.action_mode!r}) and env.observe_velocity = true (the servo "
                 "starts from the observed velocity); set it to 0 otherwise"
             )
+        self._check_shield_target()
         if scale == 0.0:
             return
         option = f"hyperparameters.occupancy_penalty={scale}"
@@ -287,6 +288,25 @@ class AgentPreset:
             raise ConfigError(
                 f"hyperparameters.occupancy_penalty={scale} is invalid with policy.share_extractor = true "
                 "(that actor loss does not read the penalised critic); set one of them off"
+            )
+
+    def _check_shield_target(self) -> None:
+        pull = getattr(self.hyperparameters, "shield_target", 0.0)
+        if pull == 0.0:
+            return
+        option = f"hyperparameters.shield_target={pull}"
+        observed = all(self.env.get(name) is True for name in ("observe_offset", "observe_velocity"))
+        if self.action_mode != CONTINUOUS or not observed:
+            raise ConfigError(
+                f"{option} pulls velocity commands toward the velocity shield's: it needs action_mode 'continuous' "
+                f"(got {self.action_mode!r}) and env.observe_offset = env.observe_velocity = true (the shield reads "
+                "where the UAV is in its voxel and how fast it flies); set it to 0 otherwise"
+            )
+        self._require_occupancy_channel(option)
+        if self.policy.share_extractor:
+            raise ConfigError(
+                f"{option} is invalid with policy.share_extractor = true (that actor loss does not read the "
+                "shaped critic); set one of them off"
             )
 
     @property
