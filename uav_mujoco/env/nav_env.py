@@ -177,6 +177,7 @@ class UavNavEnv(gym.Env):
             data.ctrl[:3] = mode.control(k, data.qpos[qpos])
             mujoco.mj_step(model, data)
             if self.on_substep is not None:
+                mujoco.mj_kinematics(model, data)  # the hook sees the poses at qpos (mj_step leaves its start's)
                 self.on_substep()
             if data.ncon:
                 collision = self._collision_kind()

@@ -245,6 +245,7 @@ class MultiUavEnv(ParallelEnv):
                 data.ctrl[scene.uav_ctrl_of[i]] = self.modes[i].control(k, position)
             mujoco.mj_step(model, data)
             if self.on_substep is not None:
+                mujoco.mj_kinematics(model, data)  # the hook sees the poses at qpos (mj_step leaves its start's)
                 self.on_substep()
             if data.ncon:
                 crashed = record_collisions(self.data, self.scene.geom_kind, self._uav_of_geom, collision, flying)
