@@ -78,7 +78,7 @@ class DDPGTwoRates(DDPG):
     def _setup_model(self) -> None:
         super()._setup_model()
         policy: Any = self.policy
-        if self.occupancy_penalty > 0.0 or getattr(self, "shield_target", 0.0) > 0.0:
+        if self.occupancy_penalty > 0.0 or self.shield_target > 0.0:
             self._penalise_occupied_moves(policy.critic)
         if not policy.share_features_extractor:
             return
@@ -103,7 +103,7 @@ class DDPGTwoRates(DDPG):
         q1 = type(critic).q1_forward.__get__(critic)
         scale, channel, reach = self.occupancy_penalty, self.occupancy_channel, self.occupancy_reach
         sphere, servo = self.occupancy_sphere, self.occupancy_servo
-        pull = getattr(self, "shield_target", 0.0)
+        pull = self.shield_target
         limits = VelocityLimits(**self.shield_limits) if pull > 0.0 and self.shield_limits else None
 
         def penalised(observations, actions):
@@ -255,8 +255,6 @@ def hyperparameters(preset: AgentPreset) -> dict[str, Any]:
     if hyper.get("shield_target", 0.0) > 0.0:
         hyper["occupancy_channel"] = preset.occupancy_channel
         hyper["shield_limits"] = asdict(preset.env_config("perm1").velocity_limits)
-    else:
-        hyper.pop("shield_target", None)
     return hyper
 
 

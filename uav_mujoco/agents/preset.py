@@ -118,6 +118,7 @@ class AgentPreset:
         self._check_env()
         self._check_collision_replay()
         self._check_occupancy_penalty()
+        self._check_shield_target()
 
     # -- construction ---------------------------------------------------------------------------------
     @classmethod
@@ -271,7 +272,6 @@ class AgentPreset:
                 f"action_mode 'continuous' (got {self.action_mode!r}) and env.observe_velocity = true (the servo "
                 "starts from the observed velocity); set it to 0 otherwise"
             )
-        self._check_shield_target()
         if scale == 0.0:
             return
         option = f"hyperparameters.occupancy_penalty={scale}"
