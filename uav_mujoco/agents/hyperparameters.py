@@ -61,11 +61,18 @@ class DQNHyperparameters:
     exploration_fraction: float
     learning_starts: int
     gradient_steps_continued: int = 0
+    mask_margin: float = 0.0
+    """Not in Table II: reward units by which the TD loss's added term holds the moves the shield masks
+    below the best allowed move (``mask_margin.py``); 0: off."""
 
     def __post_init__(self) -> None:
         _check_numbers(self, "hyperparameters")
         _at_least(self, "hyperparameters", ("batch_size", "buffer_size", "target_update_interval", "train_freq"), 1)
         _check_continued(self)
+        if self.mask_margin < 0:
+            raise ConfigError(
+                f"hyperparameters.mask_margin={self.mask_margin!r} is invalid: must be a finite number >= 0 (0: off)"
+            )
 
 
 @dataclass(frozen=True)

@@ -119,6 +119,7 @@ class AgentPreset:
         self._check_collision_replay()
         self._check_occupancy_penalty()
         self._check_shield_target()
+        self._check_mask_margin()
 
     # -- construction ---------------------------------------------------------------------------------
     @classmethod
@@ -308,6 +309,11 @@ class AgentPreset:
                 f"{option} is invalid with policy.share_extractor = true (that actor loss does not read the "
                 "shaped critic); set one of them off"
             )
+
+    def _check_mask_margin(self) -> None:
+        margin = getattr(self.hyperparameters, "mask_margin", 0.0)
+        if margin > 0.0:
+            self._require_known_voxels(f"hyperparameters.mask_margin={margin}", discrete=True)
 
     @property
     def occupancy_reach(self) -> float:

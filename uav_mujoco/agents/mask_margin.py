@@ -1,0 +1,94 @@
+"""A known-rule term in DQN's loss: the moves the shield would mask held below the best allowed move.
+
+Not in the paper. With the shield (``env.shield.safe_moves``: no move whose voxels, the target and for a
+diagonal the edge and corner voxels it passes beside, the UAV's own map shows occupied) the committed DQN
+reaches 0.88 / 0.95 of the perm-6 / complex test goals against 0.81 / 0.88 without: most of its failures are
+moves into voxels its map shows occupied, although the 27 voxels around the UAV reach its Q-network as
+raw bits. A move into a wall is learned only from the few collisions the replay holds, and collision
+replay (``collision_replay.py``), which supplies more, froze the DQN into stuck timeouts.
+
+This term states the rule as a large-margin loss, as DQfD does for demonstrated actions: for each replayed
+observation, every move the shield masks pays ``relu(Q(s, a) - max_allowed Q(s) + margin)``, the best
+allowed move's value held fixed (no gradient). It is 0 once a masked move is ``margin`` reward units below
+the best allowed one, so the allowed moves' values are left to the TD loss and the greedy move is the one
+the masked arg-max would take. ``DQNMaskMargin`` adds its batch mean to SB3's Huber TD loss.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch as th
+import torch.nn.functional as F
+from stable_baselines3 import DQN
+
+from uav_mujoco.agents.collision_replay import occupied_neighbours
+from uav_mujoco.env.actions import DIRECTIONS, HOVER, direction_index
+from uav_mujoco.env.shield import MOVE_BOXES
+
+
+def _box_matrix() -> th.Tensor:
+    """(27, 27): entry [a, k] is 1 where neighbour voxel k (in the moves' order) lies in move a's box."""
+    boxes = np.zeros((len(DIRECTIONS), len(DIRECTIONS)), dtype=np.float32)
+    for a, box in enumerate(MOVE_BOXES):
+        if a != HOVER:
+            for offset in box:
+                boxes[a, direction_index(offset)] = 1.0
+    return th.as_tensor(boxes)
+
+
+MOVE_BOX_MATRIX = _box_matrix()
+
+
+def masked_moves(maps: th.Tensor, channel: int) -> th.Tensor:
+    """(B, 27) bool: the moves ``shield.safe_moves`` refuses for each map of ``maps`` (B, C, n, n, n), read
+    from channel ``channel`` (occupancy); hover is never masked."""
+    occupied = occupied_neighbours(maps, channel).to(MOVE_BOX_MATRIX.dtype)
+    return occupied @ MOVE_BOX_MATRIX.to(maps.device).T > 0.5
+
+
+def margin_loss(q_values: th.Tensor, masked: th.Tensor, margin: float) -> th.Tensor:
+    """Scalar >= 0: the batch mean over observations of the sum over their masked moves of
+    ``relu(Q(s, a) - max_allowed Q(s) + margin)``, the allowed maximum detached."""
+    allowed_best = q_values.masked_fill(masked, -th.inf).amax(dim=1, keepdim=True).detach()
+    excess = F.relu(q_values - allowed_best + margin) * masked.to(q_values.dtype)
+    return excess.sum(dim=1).mean()
+
+
+class DQNMaskMargin(DQN):
+    """SB3's DQN with the mask-margin term added to its TD loss where ``mask_margin`` > 0 (reward units;
+    ``occupancy_channel``: the map channel the mask is read from). With 0 it trains as SB3's DQN."""
+
+    def __init__(self, *args: Any, mask_margin: float = 0.0, occupancy_channel: int = 0, **kwargs: Any):
+        self.mask_margin = float(mask_margin)
+        self.occupancy_channel = int(occupancy_channel)
+        super().__init__(*args, **kwargs)
+
+    def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+        if self.mask_margin <= 0.0:
+            super().train(gradient_steps, batch_size)
+            return
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self.policy.optimizer)
+        td_losses, margin_losses = [], []
+        for _ in range(gradient_steps):
+            batch = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+            discount = batch.discounts if batch.discounts is not None else self.gamma
+            with th.no_grad():
+                best_next = self.q_net_target(batch.next_observations).amax(dim=1, keepdim=True)
+                target = batch.rewards + (1 - batch.dones) * discount * best_next
+            q_values = self.q_net(batch.observations)
+            td = F.smooth_l1_loss(th.gather(q_values, 1, batch.actions.long()), target)
+            masked = masked_moves(batch.observations["map"], self.occupancy_channel)  # type: ignore[index]
+            margin = margin_loss(q_values, masked, self.mask_margin)
+            td_losses.append(td.item())
+            margin_losses.append(margin.item())
+            self.policy.optimizer.zero_grad()
+            (td + margin).backward()
+            th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+            self.policy.optimizer.step()
+        self._n_updates += gradient_steps
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/loss", float(np.mean(td_losses)))
+        self.logger.record("train/mask_margin_loss", float(np.mean(margin_losses)))
