@@ -47,14 +47,16 @@ def test_a_wall_beside_the_uav_masks_the_move_into_it_and_the_diagonals_past_it(
     assert not masked_moves(maps, 1).any()  # the other channel is empty
 
 
-def test_the_margin_costs_only_masked_moves_that_are_not_margin_below_the_best_allowed_one():
-    q = torch.tensor([[1.0, 5.0, 0.5, 2.0], [3.0, 0.0, 0.0, 0.0]], requires_grad=True)
-    masked = torch.tensor([[False, True, True, False], [False, True, False, False]])
+def test_the_margin_costs_the_best_masked_move_until_it_is_margin_below_the_best_allowed_one():
+    q = torch.tensor([[1.0, 5.0, 4.0, 2.0], [3.0, 0.0, 0.0, 0.0], [0.0, 9.0, 0.0, 0.0]], requires_grad=True)
+    masked = torch.tensor([[False, True, True, False], [False, True, False, False], [False] * 4])
     loss = margin_loss(q, masked, 1.0)
-    # row 0: best allowed 2.0; 5.0 pays 4.0, 0.5 is 1.5 below and pays nothing; row 1: 0.0 is 3 below
-    assert float(loss.detach()) == pytest.approx(4.0 / 2)
+    # row 0: best allowed 2.0, best masked 5.0 pays 4.0 (4.0 waits its turn); row 1: 0.0 is 3 below;
+    # row 2: nothing masked
+    assert float(loss.detach()) == pytest.approx(4.0 / 3)
     loss.backward()
-    assert q.grad.tolist() == [[0.0, 0.5, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]]  # the allowed values are not moved
+    third = pytest.approx(1.0 / 3)
+    assert q.grad.tolist() == [[0.0, third, 0.0, 0.0], [0.0] * 4, [0.0] * 4]  # the allowed values are not moved
 
 
 def test_dqn_learns_the_mask_and_keeps_its_margin_after_loading(tmp_path):
@@ -75,7 +77,7 @@ def test_dqn_learns_the_mask_and_keeps_its_margin_after_loading(tmp_path):
 
     before = excess()
     model.train(gradient_steps=150, batch_size=64)
-    assert excess() < 0.2 * before  # measured: 17.3 -> 0.23; without the term 17.3 -> 5.8
+    assert excess() < 0.4 * before  # measured: 2.13 -> 0.56; without the term 2.13 -> 1.61
     model.save(tmp_path / "m.zip")
     loaded = ALGORITHM_CLASSES["dqn"].load(tmp_path / "m.zip", env=venv)
     assert loaded.mask_margin == 5.0

@@ -7,11 +7,17 @@ moves into voxels its map shows occupied, although the 27 voxels around the UAV 
 raw bits. A move into a wall is learned only from the few collisions the replay holds, and collision
 replay (``collision_replay.py``), which supplies more, froze the DQN into stuck timeouts.
 
-This term states the rule as a large-margin loss, as DQfD does for demonstrated actions: for each replayed
-observation, every move the shield masks pays ``relu(Q(s, a) - max_allowed Q(s) + margin)``, the best
-allowed move's value held fixed (no gradient). It is 0 once a masked move is ``margin`` reward units below
-the best allowed one, so the allowed moves' values are left to the TD loss and the greedy move is the one
-the masked arg-max would take. ``DQNMaskMargin`` adds its batch mean to SB3's Huber TD loss.
+This term states the rule as a large-margin loss, as DQfD does for demonstrated actions: each replayed
+observation with a masked move pays ``relu(max_masked Q(s) - max_allowed Q(s) + margin)``, the best
+allowed move's value held fixed (no gradient). It is 0 once the best masked move is ``margin`` reward units
+below the best allowed one, so the allowed moves' values are left to the TD loss and the greedy move is
+the one the masked arg-max would take. ``DQNMaskMargin`` adds its batch mean to SB3's Huber TD loss.
+
+Only the best masked move of each observation is pushed: a first form summed the hinge over every masked
+move (up to 19 beside a wall, each with the TD loss's gradient weight) with a margin of 2 and, continued
+from the committed DQN on the perm 2-6 mixture, left it hovering (trainer evaluation after 10k steps:
+0.07 success, 0.85 timeouts). The committed DQN's Q-values are about 110 with a median gap of 0.17
+between its two best moves, so a margin of a few tenths already decides the arg-max.
 """
 
 from __future__ import annotations
@@ -49,11 +55,13 @@ def masked_moves(maps: th.Tensor, channel: int) -> th.Tensor:
 
 
 def margin_loss(q_values: th.Tensor, masked: th.Tensor, margin: float) -> th.Tensor:
-    """Scalar >= 0: the batch mean over observations of the sum over their masked moves of
-    ``relu(Q(s, a) - max_allowed Q(s) + margin)``, the allowed maximum detached."""
-    allowed_best = q_values.masked_fill(masked, -th.inf).amax(dim=1, keepdim=True).detach()
-    excess = F.relu(q_values - allowed_best + margin) * masked.to(q_values.dtype)
-    return excess.sum(dim=1).mean()
+    """Scalar >= 0: the batch mean of ``relu(max_masked Q(s) - max_allowed Q(s) + margin)``, the allowed
+    maximum detached (0 for an observation with no masked move): only the best masked move of each
+    observation is pushed, and only until the greedy move is an allowed one by ``margin``."""
+    allowed_best = q_values.masked_fill(masked, -th.inf).amax(dim=1).detach()
+    masked_best = q_values.masked_fill(~masked, -th.inf).amax(dim=1)
+    excess = F.relu(masked_best - allowed_best + margin)
+    return th.where(masked.any(dim=1), excess, th.zeros_like(excess)).mean()
 
 
 class DQNMaskMargin(DQN):
