@@ -7,9 +7,8 @@ import json
 from pathlib import Path
 
 from uav_mujoco.agents.evaluation import EVAL_SEED_BASE, evaluate
-from uav_mujoco.agents.pretrained import COMMITTED, load_policy
+from uav_mujoco.agents.pretrained import COMMITTED, POLICIES_DIR, load_policy
 from uav_mujoco.atomic import write_bytes_atomic
-from uav_mujoco.errors import ConfigError
 from uav_mujoco.training.curriculum import reference_levels
 from uav_mujoco.training.run_config import RunConfig
 
@@ -27,10 +26,9 @@ def comparison_rows(config: RunConfig, run_dir: Path, results: dict[str, list[di
         if last:
             rows.append({"policy": f"this run: {algorithm}", **{c: float(last[-1][c]) for c in COLUMNS}})
     for name in COMMITTED:
-        try:
-            policy = load_policy(name)
-        except ConfigError:  # an install without the repository's results/
+        if not (POLICIES_DIR / name / "policy.json").exists():  # an install without the repository's results/
             continue
+        policy = load_policy(name)  # a record that no longer loads is an error, not a missing row
         env = policy.make_env(permutation)
         result = evaluate(policy.predict, env, config.eval_episodes, EVAL_SEED_BASE).as_dict()
         env.close()
