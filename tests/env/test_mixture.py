@@ -166,6 +166,21 @@ def test_a_mixture_stage_started_from_a_saved_model(tmp_path):
     assert ended.exploration_schedule(0.0) == pytest.approx(0.33)
 
 
+def test_a_run_from_a_saved_model_trains_with_its_own_seed(tmp_path):
+    first = _curriculum(tmp_path, "a", "perm1")
+    assert first.returncode == 0, first.stderr[-3000:]
+    source = tmp_path / "a" / "dqn" / "stage1_perm1" / "final_model.zip"  # trained with seed 0
+    ended = {}
+    for seed in (0, 1):
+        run = _curriculum(tmp_path, f"s{seed}", "perm2", "--init-from", str(source), "--steps-per-stage", "40",
+                          "--seed", str(seed))  # fmt: skip
+        assert run.returncode == 0, run.stderr[-3000:]
+        ended[seed] = ALGORITHM_CLASSES["dqn"].load(tmp_path / f"s{seed}" / "dqn" / "stage1_perm2" / "final_model.zip")
+    assert (ended[0].seed, ended[1].seed) == (0, 1)  # SB3's load would give both the source's seed, 0
+    online = [{k: v for k, v in m.policy.state_dict().items() if k.startswith("q_net.")} for m in ended.values()]
+    assert not all(torch.equal(v, online[1][k]) for k, v in online[0].items())  # other episodes, other updates
+
+
 def _checked(**fields) -> RunConfig:
     config = RunConfig(**fields)  # construction reads no file
     config.check_init_from()

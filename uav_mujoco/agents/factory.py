@@ -315,14 +315,17 @@ def build_model(
     return algorithm("MultiInputPolicy", venv, **hyperparameters(preset), **replay_settings(preset), **kwargs)
 
 
-def load_to_continue(preset: AgentPreset, path, venv: VecEnv) -> BaseAlgorithm:
-    """A saved model's weights (and step count) under ``preset``'s hyperparameters and replay settings.
+def load_to_continue(preset: AgentPreset, path, venv: VecEnv, seed: int) -> BaseAlgorithm:
+    """A saved model's weights (and step count) under ``preset``'s hyperparameters and replay settings, and
+    ``seed``.
 
     SB3's ``load`` restores every hyperparameter stored in the zip, so a run started from another run's
     model (``RunConfig.init_from``) would otherwise train with the source's learning rate, exploration
-    schedule and update schedule whatever its own preset and ``--set`` say."""
+    schedule and update schedule whatever its own preset and ``--set`` say; and with the source's seed,
+    which the loaded model gives its random generators and its envs (``set_random_seed``), so that every
+    seed of a run from a committed policy would train alike."""
     algorithm = ALGORITHM_CLASSES[preset.algorithm]
-    return algorithm.load(path, env=venv, device="cpu", **hyperparameters(preset), **replay_settings(preset))
+    return algorithm.load(path, env=venv, device="cpu", seed=seed, **hyperparameters(preset), **replay_settings(preset))
 
 
 def extractors(model: BaseAlgorithm) -> dict[str, nn.Module]:

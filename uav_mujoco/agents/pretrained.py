@@ -19,14 +19,22 @@ from uav_mujoco.errors import ConfigError
 
 COMMITTED = ("ppo", "dqn", "ddpg")
 """The committed single-UAV policies, one per algorithm."""
-EXTRA = ("ddpg_snap",)
+EXTRA = ("ddpg_snap", "dqn_rehearsal")
 """Further committed single-UAV policies: the DDPG that chooses among the 27 voxel moves through snapped
-waypoints (the one ``ddpg`` continues on continuous velocity commands)."""
+waypoints (the one ``ddpg`` continues on continuous velocity commands), and the DQN that ``dqn``
+continues with the mask margin (and ``multi`` with several UAVs)."""
 SHARED = ("multi",)
 """The committed shared policies (one model flying every UAV of a multi-UAV arena)."""
 NAMED = (*COMMITTED, *EXTRA, *SHARED)
 """The committed policies, by name (``results/policies/<name>``)."""
-NAMED_ALGORITHMS = {"ppo": "ppo", "dqn": "dqn", "ddpg": "ddpg", "ddpg_snap": "ddpg", "multi": "dqn"}
+NAMED_ALGORITHMS = {
+    "ppo": "ppo",
+    "dqn": "dqn",
+    "ddpg": "ddpg",
+    "ddpg_snap": "ddpg",
+    "dqn_rehearsal": "dqn",
+    "multi": "dqn",
+}
 """Each committed policy's algorithm."""
 POLICIES_DIR = Path(__file__).resolve().parents[2] / "results" / "policies"
 

@@ -147,7 +147,7 @@ class AlgorithmRun:
         """A saved model on ``venv`` with its VecNormalize statistics; ``rebase``: under this run's
         hyperparameters instead of the ones stored with it (a model from another run)."""
         if rebase:
-            model = load_to_continue(self.preset, path, venv)
+            model = load_to_continue(self.preset, path, venv, self.config.seed)
         else:
             model = ALGORITHM_CLASSES[self.algorithm].load(path, env=venv, device="cpu")
         stats = vecnormalize_path(path)
