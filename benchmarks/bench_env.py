@@ -2,7 +2,8 @@
 
     python benchmarks/bench_env.py [--steps 5000] [--seconds 5]
 
-Step is timed without resets; the share of a step spent in physics (substeps), the map build and the
+Step is timed without resets; the share of a step spent in physics (substeps), the map build, the pose
+refresh after the substeps (``mj_kinematics``, so that the map is centred where the step ended) and the
 rest is measured on the same states. The naive reference, mj_multiRay from the UAV to all 3,375 voxel
 centres, is timed in the same run.
 
@@ -106,6 +107,7 @@ def main() -> None:
             scratch.mocap_pos[:] = data.mocap_pos
             substeps = env.config.substeps
             rows["perm6: physics, all substeps"] = median_ms(lambda: mujoco.mj_step(model, scratch, substeps), 3000)
+            rows["perm6: pose refresh (mj_kinematics)"] = median_ms(lambda: mujoco.mj_kinematics(model, scratch), 3000)
             centres = env.scene.grid.centre_of(
                 sensor.window_origin_index(data.xpos[env.scene.uav_body]) + np.argwhere(np.ones((15, 15, 15)))
             )
@@ -123,7 +125,9 @@ def main() -> None:
     rows["perm6: steps/s"] = 1000.0 / step
     rows["perm6: share physics %"] = 100 * rows["perm6: physics, all substeps"] / step
     rows["perm6: share map %"] = 100 * rows["perm6: map build alone"] / step
-    rows["perm6: share rest %"] = 100 - rows["perm6: share physics %"] - rows["perm6: share map %"]
+    rows["perm6: share pose refresh %"] = 100 * rows["perm6: pose refresh (mj_kinematics)"] / step
+    shares = ("physics", "map", "pose refresh")
+    rows["perm6: share rest %"] = 100 - sum(rows[f"perm6: share {name} %"] for name in shares)
     rows["map build / multiRay reference"] = (
         rows["perm6: map build alone"] / rows["reference: mj_multiRay to 3,375 voxel centres"]
     )

@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "training" / "run_curriculum.py"
 RECIPES = ROOT / "training" / "recipes"
 COMMITTED = ("ppo", "dqn", "ddpg")
-EXTRA = ("ddpg_snap",)
+EXTRA = ("ddpg_snap", "dqn_rehearsal")
 
 MINIMAL = """
 algorithm = "dqn"
@@ -65,10 +65,13 @@ def test_every_committed_recipe_loads_with_all_its_phases_checked():
         preset = paper.preset(0)
         assert paper.preset_file == "paper" and preset.map_channels == ("occupancy",) and preset.reward_scales == {}
         assert preset.action_mode == ("continuous" if name == "ddpg" else "discrete")
-    dqn = load_recipe(RECIPES / "dqn.toml")
-    last = dqn.preset(len(dqn.phases) - 1)
+    rehearsal = load_recipe(RECIPES / "dqn_rehearsal.toml")
+    last = rehearsal.preset(len(rehearsal.phases) - 1)
     assert last.reward_scales == {"step": -0.2} and last.hyperparameters.exploration_final_eps == 0.05
-    assert dqn.preset(0).reward_scales == {} and dqn.preset(0).map_channels == ("occupancy", "visited")
+    assert rehearsal.preset(0).reward_scales == {} and rehearsal.preset(0).map_channels == ("occupancy", "visited")
+    dqn = load_recipe(RECIPES / "dqn.toml")  # the rehearsal policy continued with its last phase's settings
+    assert dqn.start_from == "dqn_rehearsal" and dqn.preset(0).hyperparameters.mask_margin == 0.5
+    assert dqn.preset(0).reward_scales == last.reward_scales and dqn.preset(0).map_channels == last.map_channels
 
 
 @pytest.mark.parametrize(
@@ -99,7 +102,8 @@ def test_every_committed_recipe_loads_with_all_its_phases_checked():
         ),
         (
             MINIMAL.replace('algorithm = "dqn"', 'algorithm = "dqn"\nstart_from = "ppo"'),
-            "start_from='ppo' is invalid: a dqn recipe starts from a committed dqn policy ('dqn', 'multi')",
+            "start_from='ppo' is invalid: a dqn recipe starts from a committed dqn policy "
+            "('dqn', 'dqn_rehearsal', 'multi')",
         ),
     ],
 )
@@ -147,8 +151,8 @@ def _check_policy_record(run: Path, name: str) -> dict:
 def test_a_recipe_runs_end_to_end_shortened_and_its_policy_loads_with_its_env(tmp_path):
     from uav_mujoco.agents.pretrained import load_policy
 
-    run = _smoke("dqn", tmp_path)
-    meta = _check_policy_record(run, "dqn")
+    run = _smoke("dqn_rehearsal", tmp_path)
+    meta = _check_policy_record(run, "dqn_rehearsal")
     assert meta["cap_steps"] == 200 and meta["preset"]["reward_scales"] == {"step": -0.2}
     # each later phase started from the previous phase's final model: steps accumulate
     steps = [p["timesteps"] for p in meta["phases"]]
@@ -171,8 +175,9 @@ def test_the_multi_uav_recipe_runs_shortened_from_the_committed_dqn_with_per_uav
     run = _smoke("multi", tmp_path, cap=100)
     meta = json.loads((run / "policy" / "policy.json").read_text())
     assert meta["recipe"] == "training/recipes/multi.toml" and meta["algorithm"] == "dqn"
-    assert meta["start_from"]["policy"] == "dqn" and meta["start_from"]["recipe"] == "training/recipes/dqn.toml"
-    committed = json.loads((ROOT / "results" / "policies" / "dqn" / "policy.json").read_text())
+    start = meta["start_from"]
+    assert start["policy"] == "dqn_rehearsal" and start["recipe"] == "training/recipes/dqn_rehearsal.toml"
+    committed = json.loads((ROOT / "results" / "policies" / "dqn_rehearsal" / "policy.json").read_text())
     assert meta["timesteps"] > committed["timesteps"]  # it continued the committed model's steps
     assert not [s for s in _strings(meta) if s.startswith("/") or "tmp" in s.split("/")], "machine paths"
     rows = load_rows(run / "phase1_swarm" / "dqn" / "eval.csv")
@@ -184,7 +189,7 @@ def test_the_multi_uav_recipe_runs_shortened_from_the_committed_dqn_with_per_uav
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["ppo", "ddpg", "ddpg_snap"])
+@pytest.mark.parametrize("name", ["ppo", "dqn", "ddpg", "ddpg_snap"])
 def test_the_other_recipes_run_end_to_end_shortened(tmp_path, name):
     run = _smoke(name, tmp_path)
     _check_policy_record(run, name)
@@ -192,7 +197,7 @@ def test_the_other_recipes_run_end_to_end_shortened(tmp_path, name):
 
 @pytest.mark.slow
 def test_an_interrupted_recipe_resumes_to_the_same_policy(tmp_path):
-    run = _smoke("dqn", tmp_path)
+    run = _smoke("dqn_rehearsal", tmp_path)
     first = json.loads((run / "policy" / "policy.json").read_text())
     import shutil
 
