@@ -69,10 +69,7 @@ class DQNHyperparameters:
         _check_numbers(self, "hyperparameters")
         _at_least(self, "hyperparameters", ("batch_size", "buffer_size", "target_update_interval", "train_freq"), 1)
         _check_continued(self)
-        if self.mask_margin < 0:
-            raise ConfigError(
-                f"hyperparameters.mask_margin={self.mask_margin!r} is invalid: must be a finite number >= 0 (0: off)"
-            )
+        _non_negative(self, "hyperparameters", ("mask_margin",))
 
 
 @dataclass(frozen=True)
@@ -115,11 +112,7 @@ class DDPGHyperparameters:
         names += ("weight_decay", "shield_target")
         if self.occupancy_servo not in (0, 1):
             raise ConfigError(f"hyperparameters.occupancy_servo={self.occupancy_servo!r} is invalid: must be 0 or 1")
-        for name in names:
-            if getattr(self, name) < 0:
-                raise ConfigError(
-                    f"hyperparameters.{name}={getattr(self, name)!r} is invalid: must be a finite number >= 0"
-                )
+        _non_negative(self, "hyperparameters", names)
 
 
 Hyperparameters = Union[PPOHyperparameters, DQNHyperparameters, DDPGHyperparameters]
@@ -130,6 +123,12 @@ def _at_least(owner: Any, where: str, names: tuple[str, ...], low: int) -> None:
     for name in names:
         if getattr(owner, name) < low:
             raise ConfigError(f"{where}.{name}={getattr(owner, name)!r} is invalid: must be an integer >= {low}")
+
+
+def _non_negative(owner: Any, where: str, names: tuple[str, ...]) -> None:
+    for name in names:
+        if getattr(owner, name) < 0:
+            raise ConfigError(f"{where}.{name}={getattr(owner, name)!r} is invalid: must be a finite number >= 0")
 
 
 def _check_continued(hyper: DQNHyperparameters | DDPGHyperparameters) -> None:

@@ -1,8 +1,9 @@
 """A known-rule term in DQN's loss: the moves the shield would mask held below the best allowed move.
 
 Not in the paper. With the shield (``env.shield.safe_moves``: no move whose voxels, the target and for a
-diagonal the edge and corner voxels it passes beside, the UAV's own map shows occupied) the committed DQN
-reaches 0.88 / 0.95 of the perm-6 / complex test goals against 0.81 / 0.88 without: most of its failures are
+diagonal the edge and corner voxels it passes beside, the UAV's own map shows occupied) the rehearsal DQN
+(``dqn_rehearsal``, the committed DQN before this term) reaches 0.88 / 0.95 of the perm-6 / complex test
+goals against 0.81 / 0.88 without: most of its failures are
 moves into voxels its map shows occupied, although the 27 voxels around the UAV reach its Q-network as
 raw bits. A move into a wall is learned only from the few collisions the replay holds, and collision
 replay (``collision_replay.py``), which supplies more, froze the DQN into stuck timeouts.
@@ -15,8 +16,8 @@ the one the masked arg-max would take. ``DQNMaskMargin`` adds its batch mean to 
 
 Only the best masked move of each observation is pushed: a first form summed the hinge over every masked
 move (up to 19 beside a wall, each with the TD loss's gradient weight) with a margin of 2 and, continued
-from the committed DQN on the perm 2-6 mixture, left it hovering (trainer evaluation after 10k steps:
-0.07 success, 0.85 timeouts). The committed DQN's Q-values are about 110 with a median gap of 0.17
+from the rehearsal DQN on the perm 2-6 mixture, left it hovering (trainer evaluation after 10k steps:
+0.07 success, 0.85 timeouts). The rehearsal DQN's Q-values are about 110 with a median gap of 0.17
 between its two best moves, so a margin of a few tenths already decides the arg-max.
 """
 
