@@ -178,8 +178,8 @@ CLIS = {"evaluate": evaluate_cli.parse_args, "probe": probe_cli.main}
         (
             "evaluate",
             ["--model", "no/such/model.zip"],
-            "--model='no/such/model.zip' is invalid: give ppo, dqn, ddpg, ddpg_snap, dqn_rehearsal, multi or an "
-            "existing policy folder or zip",
+            "--model='no/such/model.zip' is invalid: give ppo, dqn, ddpg, ddpg_snap, dqn_rehearsal, ppo_rehearsal, "
+            "multi or an existing policy folder or zip",
         ),
         ("evaluate", ["--baselines", "greedy", "--uavs", "0"], "--uavs='0' is invalid: every count must be from 1"),
         ("evaluate", ["--baselines", "greedy", "--uavs", "two"], "--uavs='two' is invalid: give comma-separated"),

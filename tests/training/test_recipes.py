@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "training" / "run_curriculum.py"
 RECIPES = ROOT / "training" / "recipes"
 COMMITTED = ("ppo", "dqn", "ddpg")
-EXTRA = ("ddpg_snap", "dqn_rehearsal")
+EXTRA = ("ddpg_snap", "dqn_rehearsal", "ppo_rehearsal")
 
 MINIMAL = """
 algorithm = "dqn"
@@ -70,8 +70,11 @@ def test_every_committed_recipe_loads_with_all_its_phases_checked():
     assert last.reward_scales == {"step": -0.2} and last.hyperparameters.exploration_final_eps == 0.05
     assert rehearsal.preset(0).reward_scales == {} and rehearsal.preset(0).map_channels == ("occupancy", "visited")
     dqn = load_recipe(RECIPES / "dqn.toml")  # the rehearsal policy continued with its last phase's settings
-    assert dqn.start_from == "dqn_rehearsal" and dqn.preset(0).hyperparameters.mask_margin == 0.5
+    assert dqn.start_from == "dqn_rehearsal" and dqn.preset(0).hyperparameters.mask_margin == 0.2
     assert dqn.preset(0).reward_scales == last.reward_scales and dqn.preset(0).map_channels == last.map_channels
+    ppo = load_recipe(RECIPES / "ppo.toml")  # the rehearsal PPO continued with a revisit cost beside its living cost
+    assert ppo.start_from == "ppo_rehearsal" and ppo.preset(0).hyperparameters.mask_cost == 0
+    assert ppo.preset(0).reward_scales == {"time": -0.02, "revisit": -0.3}
 
 
 @pytest.mark.parametrize(
@@ -189,7 +192,7 @@ def test_the_multi_uav_recipe_runs_shortened_from_the_committed_dqn_with_per_uav
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["ppo", "dqn", "ddpg", "ddpg_snap"])
+@pytest.mark.parametrize("name", ["ppo", "ppo_rehearsal", "dqn", "ddpg", "ddpg_snap"])
 def test_the_other_recipes_run_end_to_end_shortened(tmp_path, name):
     run = _smoke(name, tmp_path)
     _check_policy_record(run, name)

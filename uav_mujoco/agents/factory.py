@@ -18,6 +18,7 @@ from torch import nn
 
 from uav_mujoco.agents.collision_replay import CollisionReplayBuffer
 from uav_mujoco.agents.extractor import VoxelExtractor
+from uav_mujoco.agents.mask_cost import PPOMaskCost
 from uav_mujoco.agents.mask_margin import DQNMaskMargin
 from uav_mujoco.agents.occupancy_penalty import move_end, occupied_share, path_contact, servo_end
 from uav_mujoco.agents.preset import DEFAULT_CONV2_PADDING, AgentPreset, DDPGHyperparameters, PPOHyperparameters
@@ -176,7 +177,7 @@ class DDPGTwoRates(DDPG):
                 group["lr"] = self.critic_learning_rate
 
 
-ALGORITHM_CLASSES: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "dqn": DQNMaskMargin, "ddpg": DDPGTwoRates}
+ALGORITHM_CLASSES: dict[str, type[BaseAlgorithm]] = {"ppo": PPOMaskCost, "dqn": DQNMaskMargin, "ddpg": DDPGTwoRates}
 
 
 def env_factory(permutation: str, preset: AgentPreset, seed: int) -> Callable[[], gym.Env]:
@@ -253,7 +254,7 @@ def hyperparameters(preset: AgentPreset) -> dict[str, Any]:
             hyper["occupancy_sphere"] = preset.occupancy_sphere_voxels
         if servo:
             hyper["occupancy_servo"] = asdict(preset.env_config("perm1").velocity_limits)
-    if hyper.get("shield_target", 0.0) > 0.0 or hyper.get("mask_margin", 0.0) > 0.0:
+    if any(hyper.get(name, 0.0) > 0.0 for name in ("shield_target", "mask_margin", "mask_cost")):
         hyper["occupancy_channel"] = preset.occupancy_channel
     if hyper.get("shield_target", 0.0) > 0.0:
         hyper["shield_limits"] = asdict(preset.env_config("perm1").velocity_limits)

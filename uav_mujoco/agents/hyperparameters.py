@@ -37,10 +37,14 @@ class PPOHyperparameters:
     n_epochs: int
     gamma: float
     ent_coef: float
+    mask_cost: float = 0.0
+    """Not in Table II: the loss's cost per unit of probability the policy gives the moves the shield
+    masks (``mask_cost.py``); 0: off."""
 
     def __post_init__(self) -> None:
         _check_numbers(self, "hyperparameters")
         _at_least(self, "hyperparameters", ("n_steps", "batch_size", "n_epochs"), 1)
+        _non_negative(self, "hyperparameters", ("mask_cost",))
 
 
 @dataclass(frozen=True)

@@ -314,6 +314,14 @@ class AgentPreset:
         margin = getattr(self.hyperparameters, "mask_margin", 0.0)
         if margin > 0.0:
             self._require_known_voxels(f"hyperparameters.mask_margin={margin}", discrete=True)
+        cost = getattr(self.hyperparameters, "mask_cost", 0.0)
+        if cost > 0.0:
+            self._require_known_voxels(f"hyperparameters.mask_cost={cost}", discrete=True)
+            if self.hyperparameters.ent_coef <= 0.0:  # type: ignore[union-attr]
+                raise ConfigError(
+                    f"hyperparameters.mask_cost={cost} rides on PPO's entropy bonus and needs ent_coef > 0 "
+                    f"(got ent_coef={self.hyperparameters.ent_coef}); set ent_coef > 0 or mask_cost = 0"  # type: ignore[union-attr]
+                )
 
     @property
     def occupancy_reach(self) -> float:

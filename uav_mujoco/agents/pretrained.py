@@ -19,10 +19,11 @@ from uav_mujoco.errors import ConfigError
 
 COMMITTED = ("ppo", "dqn", "ddpg")
 """The committed single-UAV policies, one per algorithm."""
-EXTRA = ("ddpg_snap", "dqn_rehearsal")
+EXTRA = ("ddpg_snap", "dqn_rehearsal", "ppo_rehearsal")
 """Further committed single-UAV policies: the DDPG that chooses among the 27 voxel moves through snapped
-waypoints (the one ``ddpg`` continues on continuous velocity commands), and the DQN that ``dqn``
-continues with the mask margin (and ``multi`` with several UAVs)."""
+waypoints (the one ``ddpg`` continues on continuous velocity commands), the DQN that ``dqn``
+continues with the mask margin (and ``multi`` with several UAVs), and the PPO that ``ppo`` continues
+with a revisit cost."""
 SHARED = ("multi",)
 """The committed shared policies (one model flying every UAV of a multi-UAV arena)."""
 NAMED = (*COMMITTED, *EXTRA, *SHARED)
@@ -33,6 +34,7 @@ NAMED_ALGORITHMS = {
     "ddpg": "ddpg",
     "ddpg_snap": "ddpg",
     "dqn_rehearsal": "dqn",
+    "ppo_rehearsal": "ppo",
     "multi": "dqn",
 }
 """Each committed policy's algorithm."""
