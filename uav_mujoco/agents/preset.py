@@ -119,7 +119,7 @@ class AgentPreset:
         self._check_collision_replay()
         self._check_occupancy_penalty()
         self._check_shield_target()
-        self._check_mask_margin()
+        self._check_mask_terms()
 
     # -- construction ---------------------------------------------------------------------------------
     @classmethod
@@ -310,18 +310,18 @@ class AgentPreset:
                 "shaped critic); set one of them off"
             )
 
-    def _check_mask_margin(self) -> None:
-        margin = getattr(self.hyperparameters, "mask_margin", 0.0)
-        if margin > 0.0:
-            self._require_known_voxels(f"hyperparameters.mask_margin={margin}", discrete=True)
-        cost = getattr(self.hyperparameters, "mask_cost", 0.0)
-        if cost > 0.0:
-            self._require_known_voxels(f"hyperparameters.mask_cost={cost}", discrete=True)
-            if self.hyperparameters.ent_coef <= 0.0:  # type: ignore[union-attr]
-                raise ConfigError(
-                    f"hyperparameters.mask_cost={cost} rides on PPO's entropy bonus and needs ent_coef > 0 "
-                    f"(got ent_coef={self.hyperparameters.ent_coef}); set ent_coef > 0 or mask_cost = 0"  # type: ignore[union-attr]
-                )
+    def _check_mask_terms(self) -> None:
+        """DQN's mask margin and PPO's mask cost read the shield's mask of the 27 moves from the map."""
+        for name in ("mask_margin", "mask_cost"):
+            value = getattr(self.hyperparameters, name, 0.0)
+            if value > 0.0:
+                self._require_known_voxels(f"hyperparameters.{name}={value}", discrete=True)
+        cost, ent_coef = getattr(self.hyperparameters, "mask_cost", 0.0), getattr(self.hyperparameters, "ent_coef", 0.0)
+        if cost > 0.0 and ent_coef <= 0.0:
+            raise ConfigError(
+                f"hyperparameters.mask_cost={cost} rides on PPO's entropy bonus and needs ent_coef > 0 "
+                f"(got ent_coef={ent_coef}); set ent_coef > 0 or mask_cost = 0"
+            )
 
     @property
     def occupancy_reach(self) -> float:
