@@ -201,6 +201,13 @@ def test_init_from_is_checked_where_it_enters(tmp_path):
     other = _curriculum(tmp_path, "b", "perm2", "--init-from", source, "--map-channels", "occupancy")
     assert other.returncode == 2
     assert "does not fit this run's dqn envs (the observation differs in ['map']" in other.stderr
+    # a channel added to the source's own (named in its run folder's config.json) starts at zero weights
+    channels = json.loads((tmp_path / "a" / "config.json").read_text())["presets"]["dqn"]["map_channels"]
+    wider = ",".join(["movers_previous", *channels])
+    flags = ["--init-from", source, "--map-channels", wider, "--steps-per-stage", "20"]
+    added = _curriculum(tmp_path, "w", "perm3", *flags)
+    assert added.returncode == 0, added.stderr[-3000:]
+    assert "init_from: the observation adds map:movers_previous" in added.stdout
     # its weights keep their own network: a preset asking for another one is refused, not ignored
     for change, message in (
         ({"conv2_padding": 0}, "built with policy.conv2_padding=1, this run's preset asks policy.conv2_padding=0"),

@@ -160,6 +160,29 @@ def test_motion_channels_and_visibility():
     assert occluded[centre, centre, 0] == 1  # two voxels under the floor are out of sight
 
 
+def test_movers_previous_is_last_steps_movers_in_this_steps_window():
+    env = UavNavEnv(permutation="perm6", map=MapConfig(channels=("occupancy", "movers", "movers_previous")))
+    obs, _ = env.reset(seed=4)
+    assert not obs["map"][2].any()  # nothing before the reset
+    seen = shifted = 0
+    for action in (22, 22, 4, 16, 13, 10):  # moves that shift the window, and a hover
+        before, origin = obs["map"][1].copy(), env.sensor.window_origin_index(env.position)
+        obs, _, terminated, truncated, _ = env.step(action)
+        now = env.sensor.window_origin_index(env.position)
+        expected = np.zeros_like(before)
+        for cell in np.argwhere(before):  # each mover voxel of the last step, in this window's indices
+            moved = cell + origin - now
+            if np.all((moved >= 0) & (moved < 15)):
+                expected[tuple(moved)] = 1
+        np.testing.assert_array_equal(obs["map"][2], expected)
+        assert not (obs["map"][2] & obs["map"][0] & ~obs["map"][1].astype(bool)).any()  # never a static voxel
+        seen += int(expected.any())
+        shifted += int(np.any(origin != now))
+        if terminated or truncated:
+            break
+    assert seen and shifted  # movers in view, and a window that moved under them
+
+
 def test_map_config_errors():
     from uav_mujoco.errors import ConfigError
 

@@ -180,6 +180,8 @@ def test_the_multi_uav_recipe_runs_shortened_from_the_committed_dqn_with_per_uav
     assert meta["recipe"] == "training/recipes/multi.toml" and meta["algorithm"] == "dqn"
     start = meta["start_from"]
     assert start["policy"] == "dqn_rehearsal" and start["recipe"] == "training/recipes/dqn_rehearsal.toml"
+    # read when the run began, so that a starting policy renamed or replaced mid-run does not change it
+    assert json.loads((run / "recipe.json").read_text())["start_from"] == start
     committed = json.loads((ROOT / "results" / "policies" / "dqn_rehearsal" / "policy.json").read_text())
     assert meta["timesteps"] > committed["timesteps"]  # it continued the committed model's steps
     assert not [s for s in _strings(meta) if s.startswith("/") or "tmp" in s.split("/")], "machine paths"

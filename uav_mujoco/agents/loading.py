@@ -133,10 +133,9 @@ def resolve_model_path(path: str | Path) -> Path:
     return path
 
 
-def load_model(path: str | Path, algorithm: str | None = None) -> LoadedModel:
-    """Load a model zip or a policy folder, with its VecNormalize statistics where it has them, and the
-    agent preset it was trained with (from policy.json, or the config.json of its run folder)."""
-    path = resolve_model_path(path)
+def model_record(path: Path, algorithm: str | None = None) -> tuple[str, dict, AgentPreset]:
+    """(algorithm, record, agent preset) of the model zip at ``path``, without loading its weights: the record
+    is the policy.json beside a policy folder's model.zip, or what its run folder's config.json says."""
     meta_path = path.parent / POLICY_FILE
     meta = json.loads(meta_path.read_text()) if path.name == MODEL_FILE and meta_path.exists() else {}
     algorithm = algorithm or meta.get("algorithm") or infer_algorithm(path)
@@ -144,7 +143,14 @@ def load_model(path: str | Path, algorithm: str | None = None) -> LoadedModel:
         raise ValueError(f"algorithm={algorithm!r} is invalid: must be one of {', '.join(ALGORITHM_CLASSES)}")
     if "preset" not in meta and not any(k in meta for k in LEGACY_ENV_KEYS):
         meta = {**meta, **_run_folder_record(path, algorithm)}
-    preset = saved_preset(algorithm, meta, str(meta_path if meta else path))
+    return algorithm, meta, saved_preset(algorithm, meta, str(meta_path if meta else path))
+
+
+def load_model(path: str | Path, algorithm: str | None = None) -> LoadedModel:
+    """Load a model zip or a policy folder, with its VecNormalize statistics where it has them, and the
+    agent preset it was trained with (from policy.json, or the config.json of its run folder)."""
+    path = resolve_model_path(path)
+    algorithm, meta, preset = model_record(path, algorithm)
     model = ALGORITHM_CLASSES[algorithm].load(path, device="cpu")
     stats = vecnormalize_path(path)
     vec_normalize = None

@@ -9,7 +9,11 @@ occupied, since the arena is closed.
 Channels (``MapConfig.channels``, any order, each at most once):
 - ``occupancy``: 1 where a static obstacle or a mover occupies the voxel (the paper's O_local);
 - ``movers``: movers only, so a policy can tell what moves;
-- ``previous``: the ``occupancy`` channel of the previous step (zeros after reset): motion cue;
+- ``previous``: the ``occupancy`` channel of the previous step as it was (zeros after reset), in the
+  previous step's window: where the UAV moved, every static voxel in it is one voxel off;
+- ``movers_previous``: the movers' voxels of the previous step in this step's window (world-aligned,
+  zeros after reset and where the previous window did not reach): beside ``occupancy`` it shows each
+  mover now and a step before, and nothing static differs, so a mover's motion is one subtraction away;
 - ``occluded``: 1 where the voxel is hidden from the UAV by an occupied voxel (needs ``visibility``);
 - ``visited``: 1 where the UAV's voxel has been since the reset (its own voxel included): a memory of
   the episode, so that a policy can tell a loop from progress (not in the paper);
@@ -35,7 +39,7 @@ from uav_mujoco.lattice.compiled import kernels
 from uav_mujoco.lattice.grid import VoxelGrid
 from uav_mujoco.lattice.occupancy import sphere_voxels, voxelise
 
-MAP_CHANNELS = ("occupancy", "movers", "previous", "occluded", "visited", "revisited")
+MAP_CHANNELS = ("occupancy", "movers", "previous", "movers_previous", "occluded", "visited", "revisited")
 
 
 @dataclass(frozen=True)
@@ -96,6 +100,8 @@ class VoxelSensor:
             [(sizes == r, float(r)) for r in np.unique(sizes)] if spheres else None
         )
         self._previous = np.zeros((config.size,) * 3, dtype=np.uint8)
+        self._previous_movers: tuple[np.ndarray, np.ndarray] | None = None
+        """(window origin, movers' layer) of the previous observation."""
         memory = {"visited", "revisited"} & set(config.channels)
         self._visits: np.ndarray | None = np.zeros_like(self._padded) if memory else None
         """Entries into each voxel since the reset (saturating at 255), on the padded lattice."""
@@ -109,6 +115,7 @@ class VoxelSensor:
 
     def reset(self) -> None:
         self._previous[:] = 0
+        self._previous_movers = None
         if self._visits is not None:
             self._visits[:] = 0
         self._last_cell = None
@@ -161,6 +168,8 @@ class VoxelSensor:
                 out[c] = movers if movers is not None else 0
             elif name == "previous":
                 out[c] = self._previous
+            elif name == "movers_previous":
+                out[c] = self._movers_before(first)
             elif name in ("visited", "revisited"):
                 visits = self._visits
                 assert visits is not None  # allocated when either channel is configured
@@ -170,6 +179,23 @@ class VoxelSensor:
                 assert occluded is not None  # the channel implies visibility (MapConfig checks it)
                 out[c] = occluded
         self._previous = occupancy
+        if movers is not None:
+            self._previous_movers = (first, movers)
+        return out
+
+    def _movers_before(self, first: np.ndarray) -> np.ndarray:
+        """The previous observation's movers' layer moved into the window starting at ``first``."""
+        n = self.config.size
+        out = np.zeros((n,) * 3, dtype=np.uint8)
+        if self._previous_movers is None:
+            return out
+        before, layer = self._previous_movers
+        shift = before - first  # the old window's voxel a is the new window's a + shift
+        if np.any(np.abs(shift) >= n):
+            return out
+        src = tuple(slice(max(0, -int(d)), n - max(0, int(d))) for d in shift)
+        dst = tuple(slice(max(0, int(d)), n - max(0, -int(d))) for d in shift)
+        out[dst] = layer[src]
         return out
 
     def static_distance(self, position) -> float:

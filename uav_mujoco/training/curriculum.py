@@ -18,6 +18,7 @@ Layout of a run folder::
 from __future__ import annotations
 
 import json
+import pickle
 from pathlib import Path
 from typing import Any
 
@@ -34,7 +35,7 @@ from uav_mujoco.agents.factory import (
     make_vec_env,
     set_stage_schedule,
 )
-from uav_mujoco.agents.loading import resolve_model_path, save_model, vecnormalize_path
+from uav_mujoco.agents.loading import model_record, resolve_model_path, save_model, vecnormalize_path
 from uav_mujoco.agents.seeds import STAGE_SEED_STRIDE
 from uav_mujoco.agents.widen import load_widened
 from uav_mujoco.atomic import write_bytes_atomic
@@ -45,8 +46,28 @@ from uav_mujoco.training.reporting import Reporter, stage_label, stage_line
 from uav_mujoco.training.run_config import RunConfig
 from uav_mujoco.training.run_state import EVAL_COLUMNS, Progress
 
-
 # -- the stage loop ---------------------------------------------------------------------------------
+
+
+def restore_statistics(path: Path, venv) -> None:
+    """Give a VecNormalize ``venv`` the statistics saved beside the model at ``path`` (where there are any):
+    the return's, and the observations' where they are normalised. Read without ``VecNormalize.load``,
+    which refuses a model's statistics on a wider observation (a widened ``init_from``) even where they
+    hold none of the observation's."""
+    stats = vecnormalize_path(path)
+    if not (isinstance(venv, VecNormalize) and stats.exists()):
+        return
+    with stats.open("rb") as file:
+        saved = pickle.load(file)
+    venv.ret_rms = saved.ret_rms
+    if saved.norm_obs:
+        if saved.observation_space != venv.observation_space:
+            raise ConfigError(
+                f"init_from: {stats} normalises observations of another space: start from it on its own observation"
+            )
+        venv.obs_rms = saved.obs_rms
+
+
 class StageCallback(BaseCallback):
     """Evaluations at every ``eval_freq`` stage steps, each committed with a checkpoint; early advance."""
 
@@ -150,28 +171,24 @@ class AlgorithmRun:
             model = load_to_continue(self.preset, path, venv, self.config.seed)
         else:
             model = ALGORITHM_CLASSES[self.algorithm].load(path, env=venv, device="cpu")
-        stats = vecnormalize_path(path)
-        if isinstance(venv, VecNormalize) and stats.exists():
-            saved = VecNormalize.load(str(stats), venv.venv)
-            venv.ret_rms = saved.ret_rms
-            if saved.norm_obs:
-                venv.obs_rms = saved.obs_rms
+        restore_statistics(path, venv)
         return model
 
     def _load_initial(self, venv):
         """The ``init_from`` model on this run's envs; a model of other spaces is refused, saying why."""
         path = resolve_model_path(str(self.config.init_from))
         try:
-            if isinstance(venv, VecNormalize):
-                return self._load(path, venv, rebase=True)
             build = lambda v: build_model(self.preset, v, self.config.seed)  # noqa: E731
-            widened = load_widened(path, venv, build, ALGORITHM_CLASSES[self.algorithm])
+            _, record, source = model_record(path, self.algorithm)
+            channels = (source.map_channels if record else None), self.preset.map_channels
+            widened = load_widened(path, venv, build, ALGORITHM_CLASSES[self.algorithm], *channels)
             if widened is None:
                 return self._load(path, venv, rebase=True)
             self.reporter.line(
                 f"init_from: the observation adds {', '.join(widened[1])}; the new inputs' weights start at zero "
                 f"(uav_mujoco/agents/widen.py)"
             )
+            restore_statistics(path, venv)
             return widened[0]
         except ValueError as error:  # SB3: "Observation spaces do not match" and the like
             raise ConfigError(

@@ -3,7 +3,8 @@
 Layout of a recipe run folder::
 
     RUN/recipe.toml               the recipe's text as run (a resume refuses another one)
-    RUN/recipe.json               its name, path, hash and smoke-test cap
+    RUN/recipe.json               its name, path, hash and smoke-test cap, and the starting policy's record
+                                  (``start_from``) as it was when the run began
     RUN/phase<k>_<name>/          each phase's curriculum run folder (``curriculum`` layout)
     RUN/policy/                   the last phase's final model as a policy folder, with policy.json
 
@@ -60,7 +61,14 @@ def run_recipe(recipe: Recipe, text: str, run_dir: str | Path, source: str, prog
             f"resume it with --resume {run_dir} alone, or start a new run folder"
         )
     if not stored.exists():
-        record = {"name": recipe.name, "path": source, "sha256": recipe.sha256, "cap_steps": recipe.cap_steps}
+        record: dict[str, object] = {
+            "name": recipe.name,
+            "path": source,
+            "sha256": recipe.sha256,
+            "cap_steps": recipe.cap_steps,
+        }
+        if recipe.start_from:  # read now: the starting policy's folder may change before the export
+            record["start_from"] = _start_record(recipe.start_from)
         write_bytes_atomic(run_dir / "recipe.json", json.dumps(record, indent=2).encode())
         write_bytes_atomic(stored, text.encode())
     init_from = str(POLICIES_DIR / recipe.start_from) if recipe.start_from else None
@@ -109,7 +117,7 @@ def policy_record(recipe: Recipe, run_dir: Path, source: str) -> dict:
         "recipe_sha256": recipe.sha256,
         "cap_steps": recipe.cap_steps,
         "trained_by": f"python training/run_curriculum.py --recipe {source}",
-        **({"start_from": _start_record(recipe.start_from)} if recipe.start_from else {}),
+        **({"start_from": _started_from(recipe.start_from, run_dir)} if recipe.start_from else {}),
         **git_state(),
         "packages": package_versions(),
         "seed": recipe.seed,
@@ -119,6 +127,13 @@ def policy_record(recipe: Recipe, run_dir: Path, source: str) -> dict:
         "phases": phases,
         "preset": preset.to_dict(),
     }
+
+
+def _started_from(name: str, run_dir: Path) -> dict:
+    """The starting policy's record as the run read it when it began (its recipe.json), or as it is now for a
+    run folder from before recipe.json held it."""
+    stored = json.loads((run_dir / "recipe.json").read_text()).get("start_from")
+    return stored if stored else _start_record(name)
 
 
 def _start_record(name: str) -> dict:
