@@ -72,9 +72,13 @@ def test_every_committed_recipe_loads_with_all_its_phases_checked():
     dqn = load_recipe(RECIPES / "dqn.toml")  # the rehearsal policy continued with its last phase's settings
     assert dqn.start_from == "dqn_rehearsal" and dqn.preset(0).hyperparameters.mask_margin == 0.2
     assert dqn.preset(0).reward_scales == last.reward_scales and dqn.preset(0).map_channels == last.map_channels
+    # its second phase only adds the movers a step before to the map
+    assert dqn.preset(1).map_channels == (*last.map_channels, "movers_previous")
+    assert dqn.preset(1).hyperparameters == dqn.preset(0).hyperparameters
     ppo = load_recipe(RECIPES / "ppo.toml")  # the rehearsal PPO continued with a revisit cost beside its living cost
     assert ppo.start_from == "ppo_rehearsal" and ppo.preset(0).hyperparameters.mask_cost == 0
     assert ppo.preset(0).reward_scales == {"time": -0.02, "revisit": -0.3}
+    assert len(ppo.phases) == 2 and ppo.preset(1) == ppo.preset(0)  # two phases of the same settings
 
 
 @pytest.mark.parametrize(
