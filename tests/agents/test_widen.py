@@ -106,8 +106,7 @@ def test_a_model_gains_a_map_channel_by_name_and_acts_as_before_until_it_learns(
 def test_ppo_return_statistics_carry_over_to_a_run_with_a_wider_map(tmp_path):
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from uav_mujoco.agents.loading import save_model
-    from uav_mujoco.training.curriculum import restore_statistics
+    from uav_mujoco.agents.loading import restore_statistics, save_model
 
     _, narrow_venv, source = _discrete("ppo", ["occupancy", "visited"])
     assert isinstance(narrow_venv, VecNormalize)

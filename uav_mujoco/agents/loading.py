@@ -9,6 +9,7 @@ A saved model is ``NAME.zip`` (SB3) plus, for algorithms trained under ``VecNorm
 from __future__ import annotations
 
 import json
+import pickle
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,6 +20,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 from uav_mujoco.agents.factory import ALGORITHM_CLASSES
 from uav_mujoco.agents.preset import DEFAULT_CONV2_PADDING, ENV_FIXED, AgentPreset
 from uav_mujoco.atomic import atomic_path, write_bytes_atomic
+from uav_mujoco.errors import ConfigError
 
 POLICY_FILE = "policy.json"
 MODEL_FILE = "model.zip"
@@ -38,6 +40,25 @@ def save_model(model, path: str | Path, venv=None) -> None:
     if isinstance(venv, VecNormalize):
         with atomic_path(vecnormalize_path(path)) as tmp:
             venv.save(tmp)
+
+
+def restore_statistics(path: Path, venv) -> None:
+    """Give a VecNormalize ``venv`` the statistics saved beside the model at ``path`` (where there are any):
+    the return's, and the observations' where they are normalised. Read without ``VecNormalize.load``,
+    which refuses a model's statistics on a wider observation (a widened ``init_from``) even where they
+    hold none of the observation's."""
+    stats = vecnormalize_path(path)
+    if not (isinstance(venv, VecNormalize) and stats.exists()):
+        return
+    with stats.open("rb") as file:
+        saved = pickle.load(file)
+    venv.ret_rms = saved.ret_rms
+    if saved.norm_obs:
+        if saved.observation_space != venv.observation_space:
+            raise ConfigError(
+                f"init_from: {stats} normalises observations of another space: start from it on its own observation"
+            )
+        venv.obs_rms = saved.obs_rms
 
 
 def saved_data(path: str | Path) -> dict[str, Any]:

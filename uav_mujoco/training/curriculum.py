@@ -18,7 +18,6 @@ Layout of a run folder::
 from __future__ import annotations
 
 import json
-import pickle
 from pathlib import Path
 from typing import Any
 
@@ -35,7 +34,7 @@ from uav_mujoco.agents.factory import (
     make_vec_env,
     set_stage_schedule,
 )
-from uav_mujoco.agents.loading import model_record, resolve_model_path, save_model, vecnormalize_path
+from uav_mujoco.agents.loading import model_record, resolve_model_path, restore_statistics, save_model
 from uav_mujoco.agents.seeds import STAGE_SEED_STRIDE
 from uav_mujoco.agents.widen import load_widened
 from uav_mujoco.atomic import write_bytes_atomic
@@ -46,28 +45,8 @@ from uav_mujoco.training.reporting import Reporter, stage_label, stage_line
 from uav_mujoco.training.run_config import RunConfig
 from uav_mujoco.training.run_state import EVAL_COLUMNS, Progress
 
+
 # -- the stage loop ---------------------------------------------------------------------------------
-
-
-def restore_statistics(path: Path, venv) -> None:
-    """Give a VecNormalize ``venv`` the statistics saved beside the model at ``path`` (where there are any):
-    the return's, and the observations' where they are normalised. Read without ``VecNormalize.load``,
-    which refuses a model's statistics on a wider observation (a widened ``init_from``) even where they
-    hold none of the observation's."""
-    stats = vecnormalize_path(path)
-    if not (isinstance(venv, VecNormalize) and stats.exists()):
-        return
-    with stats.open("rb") as file:
-        saved = pickle.load(file)
-    venv.ret_rms = saved.ret_rms
-    if saved.norm_obs:
-        if saved.observation_space != venv.observation_space:
-            raise ConfigError(
-                f"init_from: {stats} normalises observations of another space: start from it on its own observation"
-            )
-        venv.obs_rms = saved.obs_rms
-
-
 class StageCallback(BaseCallback):
     """Evaluations at every ``eval_freq`` stage steps, each committed with a checkpoint; early advance."""
 
