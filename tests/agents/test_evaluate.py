@@ -16,6 +16,7 @@ from uav_mujoco.agents.loading import export_policy, infer_algorithm, load_model
 from uav_mujoco.agents.preset import AgentPreset
 from uav_mujoco.env.baselines import make_baseline
 from uav_mujoco.env.nav_env import make_env
+from uav_mujoco.env.policies import outcome_figures
 
 ROOT = Path(__file__).resolve().parents[2]
 _spec = importlib.util.spec_from_file_location("evaluate_cli", ROOT / "training" / "evaluate.py")
@@ -32,7 +33,16 @@ def test_astar_follower_always_succeeds_without_movers(permutation):
     policy = make_baseline("astar", env)
     result = evaluate(policy, env, 15, seed_base=5_000_000, on_episode_start=policy.reset)
     assert result.success_rate == 1.0 and result.spl == pytest.approx(1.0, abs=0.01)  # lands within 3 cm
+    assert result.median_success_path_ratio == pytest.approx(1.0, abs=0.01)
     assert result.mean_steps == pytest.approx(result.mean_optimal_length / 0.5, rel=0.35)
+
+
+def test_the_path_ratio_is_the_median_over_successes_and_spl_counts_failures_as_zero():
+    kinds = ["success", "success", "success", "static", "timeout"]
+    figures = outcome_figures(kinds, [5.0, 6.0, 4.0, 1.0, 30.0], [4.0, 4.0, 4.0, 4.0, 4.0], [0.0] * 5, [1] * 5)
+    assert figures["median_success_path_ratio"] == pytest.approx(1.25)  # of 1.25, 1.5 and 1.0
+    assert figures["spl"] == pytest.approx((0.8 + 4 / 6 + 1.0) / 5)
+    assert np.isnan(outcome_figures(["static"], [1.0], [4.0], [0.0], [1])["median_success_path_ratio"])
 
 
 def test_greedy_succeeds_in_the_empty_arena_and_random_never_does():

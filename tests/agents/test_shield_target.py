@@ -82,6 +82,24 @@ def test_ddpg_actor_reads_the_critic_minus_the_shield_gap_and_keeps_it_after_loa
     venv.close()
 
 
+def test_a_target_margin_gives_the_targets_shield_more_clearance_than_the_flying_one():
+    from dataclasses import replace
+
+    from uav_mujoco.agents.factory import ALGORITHM_CLASSES, build_model, make_vec_env
+
+    preset = shield_preset(hyperparameters={"buffer_size": 2000, "shield_target_margin": 0.06})
+    model = build_model(preset, make_vec_env("perm2", preset, 0), 0)
+    assert isinstance(model, ALGORITHM_CLASSES["ddpg"]) and model.shield_limits["margin"] == 0.06
+    assert shield_preset().env_config("perm2").velocity_limits.margin == 0.02  # the flying shield's, unchanged
+    obs = batch_with_wall_at([(1, 0, 0)] * 4)  # from the voxel's centre, along the wall and toward it
+    u = torch.tensor([[0.1, 1.0, 0.0], [0.15, 1.0, 0.0], [0.2, 1.0, 0.0], [0.3, 1.0, 0.0]])
+    wide = shield_gap(obs, u, 1, replace(LIMITS, margin=0.06))
+    narrow = shield_gap(obs, u, 1, LIMITS)
+    # measured: the 0.02 m shield lets 0.15 and 0.2 toward the wall by, the 0.06 m one bends them; 0.3 both
+    assert narrow[:3].tolist() == [0.0, 0.0, 0.0] and wide[0] == 0.0 and (wide[1:3] > 0).all()
+    assert float(wide[3]) == pytest.approx(float(narrow[3])) and float(narrow[3]) > 0
+
+
 @pytest.mark.parametrize(
     ("changes", "message"),
     [
@@ -89,6 +107,11 @@ def test_ddpg_actor_reads_the_critic_minus_the_shield_gap_and_keeps_it_after_loa
         ({"env": {"observe_offset": False}}, "env.observe_offset = env.observe_velocity = true"),
         ({"map_channels": ["visited"]}, "needs the 'occupancy' map channel"),
         ({"hyperparameters": {"shield_target": -1.0}}, "shield_target=-1.0 is invalid: must be a finite number >= 0"),
+        ({"hyperparameters": {"shield_target_margin": 0.1}}, "shield_target_margin=0.1 is invalid: must be below 0.1"),
+        (
+            {"hyperparameters": {"shield_target": 0.0, "shield_target_margin": 0.05}},
+            "shield_target_margin=0.05 is invalid with shield_target = 0",
+        ),
     ],
 )
 def test_the_shield_target_is_refused_where_the_shield_cannot_be_read(changes, message):

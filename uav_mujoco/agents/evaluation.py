@@ -35,6 +35,9 @@ class EvalResult:
     spl: float
     mean_return: float
     mean_steps: float
+    median_success_path_ratio: float = float("nan")
+    """Median over successful episodes of flown / A*-optimal length (nan when none): with the success rate it
+    tells whether SPL is lost to failures or to longer paths."""
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)

@@ -20,6 +20,7 @@ from uav_mujoco.agents.collision_replay import CollisionReplayBuffer
 from uav_mujoco.agents.extractor import VoxelExtractor
 from uav_mujoco.agents.mask_cost import PPOMaskCost
 from uav_mujoco.agents.mask_margin import DQNMaskMargin
+from uav_mujoco.agents.nstep_replay import NStepDictReplayBuffer
 from uav_mujoco.agents.occupancy_penalty import move_end, occupied_share, path_contact, servo_end
 from uav_mujoco.agents.preset import DEFAULT_CONV2_PADDING, AgentPreset, DDPGHyperparameters, PPOHyperparameters
 from uav_mujoco.agents.seeds import ENV_SEED_STRIDE
@@ -148,7 +149,8 @@ class DDPGTwoRates(DDPG):
                 next_actions = (actor_target.mu(next_features) + noise).clamp(-1, 1)
                 next_in = th.cat([next_features, next_actions], dim=1)
                 next_q = th.cat([q(next_in) for q in critic_target.q_networks], dim=1).min(dim=1, keepdim=True)[0]
-                target_q = batch.rewards + (1 - batch.dones) * self.gamma * next_q
+                discount = batch.discounts if batch.discounts is not None else self.gamma  # n-step replay
+                target_q = batch.rewards + (1 - batch.dones) * discount * next_q
             features = actor.extract_features(batch.observations, actor.features_extractor)
             current_in = th.cat([features, batch.actions], dim=1)
             critic_loss = sum(F.mse_loss(q(current_in), target_q) for q in critic.q_networks)
@@ -245,6 +247,7 @@ def hyperparameters(preset: AgentPreset) -> dict[str, Any]:
     hyper = asdict(preset.hyperparameters)
     hyper.pop("weight_decay", None)
     hyper.pop("gradient_steps_continued", None)
+    hyper.pop("n_step_returns", None)  # the replay buffer's (replay_settings)
     sphere, servo = hyper.pop("occupancy_sphere", 0.0), hyper.pop("occupancy_servo", 0)
     if hyper.get("occupancy_penalty", 0.0) > 0.0:
         hyper["occupancy_channel"] = preset.occupancy_channel
@@ -256,8 +259,11 @@ def hyperparameters(preset: AgentPreset) -> dict[str, Any]:
             hyper["occupancy_servo"] = asdict(preset.env_config("perm1").velocity_limits)
     if any(hyper.get(name, 0.0) > 0.0 for name in ("shield_target", "mask_margin", "mask_cost")):
         hyper["occupancy_channel"] = preset.occupancy_channel
+    margin = hyper.pop("shield_target_margin", 0.0)
     if hyper.get("shield_target", 0.0) > 0.0:
         hyper["shield_limits"] = asdict(preset.env_config("perm1").velocity_limits)
+        if margin > 0.0:
+            hyper["shield_limits"]["margin"] = margin
     return hyper
 
 
@@ -284,11 +290,16 @@ def set_stage_schedule(model: BaseAlgorithm, preset: AgentPreset, continued: boo
 
 
 def replay_settings(preset: AgentPreset) -> dict[str, Any]:
-    """Replay-buffer arguments of the off-policy algorithms (none for PPO); with a preset's
-    ``collision_replay`` share above 0, the buffer that mixes in known-rule collisions."""
+    """Replay-buffer arguments of the off-policy algorithms (none for PPO); with ``n_step_returns`` above 1
+    the n-step buffer, with a preset's ``collision_replay`` share above 0 the buffer that mixes in
+    known-rule collisions."""
     if preset.algorithm not in ("dqn", "ddpg"):
         return {}
     kwargs: dict[str, Any] = {"handle_timeout_termination": True}
+    steps = getattr(preset.hyperparameters, "n_step_returns", 1)
+    if steps > 1:  # the preset refuses it beside collision_replay
+        kwargs.update(n_steps=steps, gamma=preset.hyperparameters.gamma)
+        return {"replay_buffer_class": NStepDictReplayBuffer, "replay_buffer_kwargs": kwargs}
     if preset.collision_replay <= 0.0:
         return {"replay_buffer_kwargs": kwargs}
     reward = preset.reward_config()

@@ -68,10 +68,14 @@ class DQNHyperparameters:
     mask_margin: float = 0.0
     """Not in Table II: reward units by which the TD loss's added term holds the moves the shield masks
     below the best allowed move (``mask_margin.py``); 0: off."""
+    n_step_returns: int = 1
+    """Not in Table II: rewards summed into each replayed transition before it bootstraps (``nstep_replay.py``,
+    SB3's off-policy ``n_steps`` for dict observations); 1: one-step TD targets."""
 
     def __post_init__(self) -> None:
         _check_numbers(self, "hyperparameters")
         _at_least(self, "hyperparameters", ("batch_size", "buffer_size", "target_update_interval", "train_freq"), 1)
+        _at_least(self, "hyperparameters", ("n_step_returns",), 1)
         _check_continued(self)
         _non_negative(self, "hyperparameters", ("mask_margin",))
 
@@ -107,13 +111,20 @@ class DDPGHyperparameters:
     shield_target: float = 0.0
     """Continuous commands: actor-loss cost per squared action unit of the gap between the actor's command
     and the command the velocity shield would fly in its place (``shield_target.py``); 0: off."""
+    shield_target_margin: float = 0.0
+    """With ``shield_target``: the clearance in m beyond the UAV's radius that the target's shield keeps
+    (``VelocityLimits.margin``); 0: the flying shield's own margin (0.02 m)."""
+    n_step_returns: int = 1
+    """Not in Table II: rewards summed into each replayed transition before it bootstraps (``nstep_replay.py``,
+    SB3's off-policy ``n_steps`` for dict observations); 1: one-step TD targets."""
 
     def __post_init__(self) -> None:
         _check_numbers(self, "hyperparameters")
-        _at_least(self, "hyperparameters", ("batch_size", "buffer_size", "train_freq", "policy_delay"), 1)
+        counts = ("batch_size", "buffer_size", "train_freq", "policy_delay", "n_step_returns")
+        _at_least(self, "hyperparameters", counts, 1)
         _check_continued(self)
         names: tuple[str, ...] = ("target_policy_noise", "target_noise_clip", "occupancy_penalty", "occupancy_sphere")
-        names += ("weight_decay", "shield_target")
+        names += ("weight_decay", "shield_target", "shield_target_margin")
         if self.occupancy_servo not in (0, 1):
             raise ConfigError(f"hyperparameters.occupancy_servo={self.occupancy_servo!r} is invalid: must be 0 or 1")
         _non_negative(self, "hyperparameters", names)

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from stable_baselines3.common.save_util import json_to_data
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from uav_mujoco.agents.factory import ALGORITHM_CLASSES
@@ -68,6 +69,11 @@ def saved_data(path: str | Path) -> dict[str, Any]:
             return json.loads(archive.read("data"))
     except (OSError, KeyError, zipfile.BadZipFile, json.JSONDecodeError) as error:
         raise ValueError(f"model={str(path)!r} is invalid: not a readable SB3 model zip ({error})") from None
+
+
+def saved_observation_space(path: str | Path) -> Any:
+    """The observation space an SB3 zip records (its ``data`` entry, without loading the weights)."""
+    return json_to_data(json.dumps({"observation_space": saved_data(path)["observation_space"]}))["observation_space"]
 
 
 def infer_algorithm(path: str | Path) -> str:

@@ -251,6 +251,12 @@ class AgentPreset:
             raise ConfigError(f"collision_replay={share!r} is invalid: must be a number in [0, 1) (0: off)")
         if share == 0.0:
             return
+        steps = getattr(self.hyperparameters, "n_step_returns", 1)
+        if steps > 1:
+            raise ConfigError(
+                f"collision_replay={share} is invalid with hyperparameters.n_step_returns={steps}: "
+                "the known-rule collisions are one-step transitions (set one of them to its default)"
+            )
         if self.algorithm == "ppo":
             raise ConfigError("collision_replay is invalid for ppo: it has no replay buffer (dqn, ddpg only)")
         self._require_known_voxels(f"collision_replay={share}", discrete=True)
@@ -293,9 +299,22 @@ class AgentPreset:
 
     def _check_shield_target(self) -> None:
         pull = getattr(self.hyperparameters, "shield_target", 0.0)
+        margin = getattr(self.hyperparameters, "shield_target_margin", 0.0)
         if pull == 0.0:
+            if margin > 0.0:
+                raise ConfigError(
+                    f"hyperparameters.shield_target_margin={margin} is invalid with shield_target = 0: it is the "
+                    "margin of the target's shield (set shield_target > 0, or the margin to 0)"
+                )
             return
         option = f"hyperparameters.shield_target={pull}"
+        limits = self.env_config("perm1").velocity_limits
+        room = limits.voxel / 2 - limits.radius
+        if margin >= room:
+            raise ConfigError(
+                f"hyperparameters.shield_target_margin={margin} is invalid: must be below {room:g} m (half a voxel "
+                "minus the UAV's radius: a larger margin leaves no safe place in a voxel beside a wall)"
+            )
         observed = all(self.env.get(name) is True for name in ("observe_offset", "observe_velocity"))
         if self.action_mode != CONTINUOUS or not observed:
             raise ConfigError(

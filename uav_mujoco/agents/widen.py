@@ -26,6 +26,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import VecEnv
 
 from uav_mujoco.agents.extractor import VoxelExtractor
+from uav_mujoco.agents.loading import saved_observation_space
 from uav_mujoco.errors import ConfigError
 
 WIDENED_LAYER = "goal_net.0.weight"
@@ -169,9 +170,9 @@ def load_widened(
     """(the model at ``path`` widened to ``venv``'s observation, the keys it adds), where ``build(venv)`` makes
     the new model; None when the observations are equal (load it the usual way). The channel lists (the
     source's record and the run's ``map_channels``) let it add map channels."""
-    source = algorithm_class.load(path, device="cpu")
-    spaces = dict_space(source.observation_space), dict_space(venv.observation_space)
+    spaces = dict_space(saved_observation_space(path)), dict_space(venv.observation_space)  # no weights loaded
     added = added_inputs(*spaces, source_channels, target_channels)
     if not added:
         return None
+    source = algorithm_class.load(path, device="cpu")
     return widened_model(source, build(venv), source_channels, target_channels), added

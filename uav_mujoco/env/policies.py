@@ -41,6 +41,7 @@ def outcome_figures(kinds, flown, optimal, returns, steps) -> dict[str, float]:
     flown_m, optimal_m = np.asarray(flown, dtype=float), np.asarray(optimal, dtype=float)
     success = kinds == "success"
     spl = np.where(success, optimal_m / np.maximum(flown_m, optimal_m), 0.0)
+    ratio = flown_m[success] / optimal_m[success]
     rate = lambda kind: float(np.mean(kinds == kind))  # noqa: E731
     return dict(
         success_rate=rate("success"),
@@ -52,6 +53,7 @@ def outcome_figures(kinds, flown, optimal, returns, steps) -> dict[str, float]:
         mean_path_length=float(flown_m.mean()),
         mean_success_path_length=float(flown_m[success].mean()) if success.any() else float("nan"),
         mean_optimal_length=float(optimal_m.mean()),
+        median_success_path_ratio=float(np.median(ratio)) if success.any() else float("nan"),
         spl=float(spl.mean()),
         mean_return=float(np.mean(returns)),
         mean_steps=float(np.mean(steps)),
