@@ -39,6 +39,8 @@ class SwarmResult:
     mean_return: float
     """Mean return of a UAV's episode."""
     mean_steps: float
+    median_success_path_ratio: float = float("nan")
+    """Median over successful UAVs of flown / A*-optimal length (nan when none)."""
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
