@@ -35,14 +35,8 @@ from uav_mujoco.agents.hyperparameters import (
     PolicyNetwork,
     PPOHyperparameters,
 )
-from uav_mujoco.env.actions import (
-    ALGORITHMS,
-    CONTINUOUS,
-    WAYPOINT,
-    check_action_mode,
-    check_algorithm,
-    paper_action_mode,
-)
+from uav_mujoco.agents.loss_term_checks import check_loss_terms
+from uav_mujoco.env.actions import ALGORITHMS, check_action_mode, check_algorithm, paper_action_mode
 from uav_mujoco.env.config import EnvConfig, permutation_config
 from uav_mujoco.env.rewards import TABLE_I_REWARDS, RewardConfig
 from uav_mujoco.env.sensor import MAP_CHANNELS, MapConfig
@@ -116,10 +110,7 @@ class AgentPreset:
             raise ConfigError(f"ou_sigma={self.ou_sigma!r} is invalid: must be a finite number > 0")
         self.reward_config()  # the reward's own checks: known scales, finite values
         self._check_env()
-        self._check_collision_replay()
-        self._check_occupancy_penalty()
-        self._check_shield_target()
-        self._check_mask_terms()
+        check_loss_terms(self)
 
     # -- construction ---------------------------------------------------------------------------------
     @classmethod
@@ -245,103 +236,6 @@ class AgentPreset:
             )
         EnvConfig(action_mode=self.action_mode, **self.env)  # the config's own checks name the field
 
-    def _check_collision_replay(self) -> None:
-        share = self.collision_replay
-        if isinstance(share, bool) or not isinstance(share, (int, float)) or not 0.0 <= share < 1.0:
-            raise ConfigError(f"collision_replay={share!r} is invalid: must be a number in [0, 1) (0: off)")
-        if share == 0.0:
-            return
-        steps = getattr(self.hyperparameters, "n_step_returns", 1)
-        if steps > 1:
-            raise ConfigError(
-                f"collision_replay={share} is invalid with hyperparameters.n_step_returns={steps}: "
-                "the known-rule collisions are one-step transitions (set one of them to its default)"
-            )
-        if self.algorithm == "ppo":
-            raise ConfigError("collision_replay is invalid for ppo: it has no replay buffer (dqn, ddpg only)")
-        self._require_known_voxels(f"collision_replay={share}", discrete=True)
-        if self.vec_normalize:
-            raise ConfigError(f"collision_replay={share} is invalid with vec_normalize = true (rewards are raw)")
-
-    def _check_occupancy_penalty(self) -> None:
-        scale = getattr(self.hyperparameters, "occupancy_penalty", 0.0)
-        sphere = getattr(self.hyperparameters, "occupancy_sphere", 0.0)
-        if sphere > 0.0 and (scale == 0.0 or self.action_mode != CONTINUOUS):
-            raise ConfigError(
-                f"hyperparameters.occupancy_sphere={sphere} shapes the occupancy penalty on continuous velocity "
-                f"commands: it needs hyperparameters.occupancy_penalty > 0 (got {scale}) and action_mode "
-                f"'continuous' (got {self.action_mode!r}); set it to 0 otherwise"
-            )
-        servo = getattr(self.hyperparameters, "occupancy_servo", 0)
-        if servo and (scale == 0.0 or self.action_mode != CONTINUOUS or self.env.get("observe_velocity") is not True):
-            raise ConfigError(
-                f"hyperparameters.occupancy_servo={servo} needs hyperparameters.occupancy_penalty > 0 (got {scale}), "
-                f"action_mode 'continuous' (got {self.action_mode!r}) and env.observe_velocity = true (the servo "
-                "starts from the observed velocity); set it to 0 otherwise"
-            )
-        if scale == 0.0:
-            return
-        option = f"hyperparameters.occupancy_penalty={scale}"
-        if self.action_mode == CONTINUOUS:
-            self._require_occupancy_channel(option)
-            if self.env.get("observe_offset") is not True:
-                raise ConfigError(
-                    f"{option} with action_mode 'continuous' needs env.observe_offset = true (where the UAV is in "
-                    f"its voxel decides which voxels a velocity command flies into)"
-                )
-        else:
-            self._require_known_voxels(option, discrete=False)
-        if self.policy.share_extractor:
-            raise ConfigError(
-                f"hyperparameters.occupancy_penalty={scale} is invalid with policy.share_extractor = true "
-                "(that actor loss does not read the penalised critic); set one of them off"
-            )
-
-    def _check_shield_target(self) -> None:
-        pull = getattr(self.hyperparameters, "shield_target", 0.0)
-        margin = getattr(self.hyperparameters, "shield_target_margin", 0.0)
-        if pull == 0.0:
-            if margin > 0.0:
-                raise ConfigError(
-                    f"hyperparameters.shield_target_margin={margin} is invalid with shield_target = 0: it is the "
-                    "margin of the target's shield (set shield_target > 0, or the margin to 0)"
-                )
-            return
-        option = f"hyperparameters.shield_target={pull}"
-        limits = self.env_config("perm1").velocity_limits
-        room = limits.voxel / 2 - limits.radius
-        if margin >= room:
-            raise ConfigError(
-                f"hyperparameters.shield_target_margin={margin} is invalid: must be below {room:g} m (half a voxel "
-                "minus the UAV's radius: a larger margin leaves no safe place in a voxel beside a wall)"
-            )
-        observed = all(self.env.get(name) is True for name in ("observe_offset", "observe_velocity"))
-        if self.action_mode != CONTINUOUS or not observed:
-            raise ConfigError(
-                f"{option} pulls velocity commands toward the velocity shield's: it needs action_mode 'continuous' "
-                f"(got {self.action_mode!r}) and env.observe_offset = env.observe_velocity = true (the shield reads "
-                "where the UAV is in its voxel and how fast it flies); set it to 0 otherwise"
-            )
-        self._require_occupancy_channel(option)
-        if self.policy.share_extractor:
-            raise ConfigError(
-                f"{option} is invalid with policy.share_extractor = true (that actor loss does not read the "
-                "shaped critic); set one of them off"
-            )
-
-    def _check_mask_terms(self) -> None:
-        """DQN's mask margin and PPO's mask cost read the shield's mask of the 27 moves from the map."""
-        for name in ("mask_margin", "mask_cost"):
-            value = getattr(self.hyperparameters, name, 0.0)
-            if value > 0.0:
-                self._require_known_voxels(f"hyperparameters.{name}={value}", discrete=True)
-        cost, ent_coef = getattr(self.hyperparameters, "mask_cost", 0.0), getattr(self.hyperparameters, "ent_coef", 0.0)
-        if cost > 0.0 and ent_coef <= 0.0:
-            raise ConfigError(
-                f"hyperparameters.mask_cost={cost} rides on PPO's entropy bonus and needs ent_coef > 0 "
-                f"(got ent_coef={ent_coef}); set ent_coef > 0 or mask_cost = 0"
-            )
-
     @property
     def occupancy_reach(self) -> float:
         """Continuous mode: voxels per axis that an action component of 1 moves the UAV in one step."""
@@ -353,23 +247,6 @@ class AgentPreset:
         """``hyperparameters.occupancy_sphere`` in voxels (0 where the preset has none)."""
         sphere = getattr(self.hyperparameters, "occupancy_sphere", 0.0)
         return sphere / self.env_config("perm1").scene.voxel_size
-
-    def _require_occupancy_channel(self, option: str) -> None:
-        if "occupancy" not in self.map_channels:
-            raise ConfigError(f"{option} needs the 'occupancy' map channel; map_channels={list(self.map_channels)}")
-
-    def _require_known_voxels(self, option: str, discrete: bool) -> None:
-        """An option that reads a move's target voxel from the map needs the occupancy channel and moves
-        that end in known voxels (waypoints from the voxel centre, or discrete moves where ``discrete``)."""
-        self._require_occupancy_channel(option)
-        mode, origin = self.action_mode, self.env.get("waypoint_origin", "position")
-        if (discrete and mode == "discrete") or (mode == WAYPOINT and origin == "voxel"):
-            return
-        modes = "'discrete', or 'waypoint'" if discrete else "'waypoint'"
-        raise ConfigError(
-            f"{option} needs moves to known voxels: action_mode {modes} with env.waypoint_origin='voxel' "
-            f"(got action_mode={mode!r}, waypoint_origin={origin!r})"
-        )
 
 
 def _typed(cls: type, raw: dict[str, Any], where: str) -> Any:
