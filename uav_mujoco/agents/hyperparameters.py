@@ -74,8 +74,8 @@ class DQNHyperparameters:
 
     def __post_init__(self) -> None:
         _check_numbers(self, "hyperparameters")
-        _at_least(self, "hyperparameters", ("batch_size", "buffer_size", "target_update_interval", "train_freq"), 1)
-        _at_least(self, "hyperparameters", ("n_step_returns",), 1)
+        counts = ("batch_size", "buffer_size", "target_update_interval", "train_freq", "n_step_returns")
+        _at_least(self, "hyperparameters", counts, 1)
         _check_continued(self)
         _non_negative(self, "hyperparameters", ("mask_margin",))
 

@@ -86,13 +86,14 @@ def check_shield_target(preset: AgentPreset) -> None:
             )
         return
     option = f"hyperparameters.shield_target={pull}"
-    limits = preset.env_config("perm1").velocity_limits
-    room = limits.voxel / 2 - limits.radius
-    if margin >= room:
-        raise ConfigError(
-            f"hyperparameters.shield_target_margin={margin} is invalid: must be below {room:g} m (half a voxel "
-            "minus the UAV's radius: a larger margin leaves no safe place in a voxel beside a wall)"
-        )
+    if margin > 0.0:  # 0: the flying shield's own margin, nothing to bound
+        limits = preset.env_config("perm1").velocity_limits
+        room = limits.voxel / 2 - limits.radius
+        if margin >= room:
+            raise ConfigError(
+                f"hyperparameters.shield_target_margin={margin} is invalid: must be below {room:g} m (half a "
+                "voxel minus the UAV's radius: a larger margin leaves no safe place in a voxel beside a wall)"
+            )
     observed = all(preset.env.get(name) is True for name in ("observe_offset", "observe_velocity"))
     if preset.action_mode != CONTINUOUS or not observed:
         raise ConfigError(

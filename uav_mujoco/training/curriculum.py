@@ -45,8 +45,9 @@ from uav_mujoco.training.reporting import Reporter, stage_label, stage_line
 from uav_mujoco.training.run_config import RunConfig
 from uav_mujoco.training.run_state import EVAL_COLUMNS, Progress
 
-
 # -- the stage loop ---------------------------------------------------------------------------------
+
+
 class StageCallback(BaseCallback):
     """Evaluations at every ``eval_freq`` stage steps, each committed with a checkpoint; early advance."""
 
