@@ -103,10 +103,29 @@ def test_reward_is_the_sum_of_the_info_terms(preset):
 
 
 def test_reward_presets_hold_table_one():
-    table = dict(revisit=0.0, proximity=0.0, clearance=0.0)  # the terms not in the paper are off in every preset
+    table = dict(
+        revisit=0.0, proximity=0.0, clearance=0.0, idle=0.0
+    )  # the terms not in the paper are off in every preset
     assert vars(TABLE_I_REWARDS["dqn"]) == dict(goal=100.0, collision=-30.0, dist=4.0, time=-0.05, step=-0.001, **table)
     assert vars(TABLE_I_REWARDS["ddpg"]) == dict(goal=100.0, collision=-30.0, dist=4.0, time=0.0, step=-0.001, **table)
     assert vars(TABLE_I_REWARDS["ppo"]) == dict(goal=10.0, collision=-10.0, dist=0.1, time=0.0, step=-0.001, **table)
+
+
+def test_idle_cost_makes_hovering_cost_what_a_straight_move_costs():
+    """With idle and step at the same scale: hover and a straight move pay the scale, diagonals their length."""
+    env = UavNavEnv(permutation="perm1", reward=RewardConfig(step=-0.4, idle=-0.4))
+    paid = {}
+    for move in [(0, 0, 0), (1, 0, 0), (0, -1, 1), (1, 1, -1)]:
+        env.reset(seed=0)
+        _, reward, _, _, info = env.step(direction_index(move))
+        assert reward == pytest.approx(sum(info[k] for k in TERM_KEYS), abs=1e-12)
+        paid[move] = info["reward_step"] + info["reward_idle"]
+    assert paid[(0, 0, 0)] == pytest.approx(-0.4) and paid[(1, 0, 0)] == pytest.approx(-0.4)
+    assert paid[(0, -1, 1)] == pytest.approx(-0.4 * np.sqrt(2)) and paid[(1, 1, -1)] == pytest.approx(-0.4 * np.sqrt(3))
+    env = UavNavEnv(permutation="perm1", action_mode="continuous", reward=RewardConfig(idle=-1.0))
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.array([0.3, 0.0, -0.4]))  # half a full-speed command
+    assert info["reward_idle"] == pytest.approx(-0.5)
 
 
 def test_revisit_cost_falls_on_steps_that_end_in_an_earlier_voxel():

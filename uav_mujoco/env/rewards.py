@@ -1,13 +1,16 @@
 """Reward of Eq. 2, R = R_goal + R_collision + R_dist + R_time + R_step, as small unscaled terms.
 
 Each term returns an unscaled value; ``RewardConfig`` holds the scales (with their signs). The presets
-hold exactly the paper's Table I values. Two terms are not in the paper (scale 0 in every preset):
+hold exactly the paper's Table I values. Four terms are not in the paper (scale 0 in every preset):
 ``revisit``, a cost for ending a step in a voxel the UAV has already been in, which makes a loop between
 voxels cost more than the living penalty alone, and ``proximity``, a cost per voxel around the UAV that a
 mover or another UAV occupies after the step, which pays for the distance kept to what moves, and
 ``clearance``, a cost for ending a step closer to a voxel the map shows statically occupied than a UAV at
 its voxel's centre is to a face neighbour, which pays for the distance kept to walls between voxel centres
-(the continuous mode's UAV is anywhere in its voxel).
+(the continuous mode's UAV is anywhere in its voxel), and ``idle``, the shortfall of the command from a
+one-voxel move (1 for hover), which at the movement cost's scale makes hovering cost what a straight move
+costs, so that a larger movement cost prices the length of a path without making hovering the cheap way
+out of a detour.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ if TYPE_CHECKING:
     from uav_mujoco.env.config import EnvConfig
     from uav_mujoco.env.sensor import VoxelSensor
 
-TERMS = ("goal", "collision", "dist", "time", "step", "revisit", "proximity", "clearance")
+TERMS = ("goal", "collision", "dist", "time", "step", "revisit", "proximity", "clearance", "idle")
 
 
 def goal_term(reached: bool) -> float:
@@ -50,6 +53,13 @@ def time_term() -> float:
 def step_term(command: np.ndarray) -> float:
     """Norm of the normalised velocity command (0 for hover): the movement cost's unit."""
     return float(np.linalg.norm(command))
+
+
+def idle_term(command: np.ndarray) -> float:
+    """1 - |u| for a normalised command shorter than one voxel's straight move, 0 otherwise: 1 for hover, 0 for
+    every move of Eq. 1. With ``idle`` and ``step`` at the same scale a step costs scale x max(|u|, 1): hovering
+    as much as a straight move, a diagonal more (not in the paper)."""
+    return max(0.0, 1.0 - float(np.linalg.norm(command)))
 
 
 def revisit_term(revisited: bool) -> float:
@@ -101,13 +111,14 @@ def step_terms(
         "revisit": revisit_term(revisited),
         "proximity": proximity_term(near),
         "clearance": clearance_term(gap, margin),
+        "idle": idle_term(command),
     }
 
 
 @dataclass(frozen=True)
 class RewardConfig:
-    """Scales of the Eq. 2 terms; the sign is in the scale (collision, time, step, revisit, proximity and
-    clearance are penalties)."""
+    """Scales of the Eq. 2 terms; the sign is in the scale (collision, time, step, revisit, proximity,
+    clearance and idle are penalties)."""
 
     goal: float = 10.0
     collision: float = -10.0
@@ -117,6 +128,7 @@ class RewardConfig:
     revisit: float = 0.0
     proximity: float = 0.0
     clearance: float = 0.0
+    idle: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
