@@ -25,6 +25,9 @@ _spec.loader.exec_module(evaluate_cli)
 _probe_spec = importlib.util.spec_from_file_location("probe_cli", ROOT / "training" / "probe_timeouts.py")
 probe_cli = importlib.util.module_from_spec(_probe_spec)
 _probe_spec.loader.exec_module(probe_cli)
+_grazing_spec = importlib.util.spec_from_file_location("grazing_cli", ROOT / "training" / "probe_grazing.py")
+grazing_cli = importlib.util.module_from_spec(_grazing_spec)
+_grazing_spec.loader.exec_module(grazing_cli)
 
 
 @pytest.mark.parametrize("permutation", ["perm1", "perm2"])
@@ -166,8 +169,8 @@ def test_bad_preset_env_tables_are_refused(change, message):
         AgentPreset.load("ddpg").with_changes(parse_assignment(change))
 
 
-CLIS = {"evaluate": evaluate_cli.parse_args, "probe": probe_cli.main}
-"""The argument parsers of ``training/evaluate.py`` and ``training/probe_timeouts.py``."""
+CLIS = {"evaluate": evaluate_cli.parse_args, "probe": probe_cli.main, "grazing": grazing_cli.main}
+"""The argument parsers of ``training/evaluate.py``, ``training/probe_timeouts.py`` and ``probe_grazing.py``."""
 
 
 @pytest.mark.parametrize(
@@ -199,6 +202,9 @@ CLIS = {"evaluate": evaluate_cli.parse_args, "probe": probe_cli.main}
         ("probe", ["--model", "m", "--tail", "1"], "--tail=1 is invalid: must be >= 2"),
         ("probe", ["--model", "m", "--permutation", "perm9"], "invalid choice: 'perm9'"),
         ("probe", ["--model", "no/such/model.zip"], "--model='no/such/model.zip' is invalid: no such file"),
+        ("grazing", ["--model", "ddpg", "--episodes", "0"], "--episodes=0 is invalid: must be >= 1"),
+        ("grazing", ["--model", "ddpg", "--bend", "nan"], "--bend=nan is invalid: must be a number > 0"),
+        ("grazing", ["--model", "no/such/model.zip"], "--model='no/such/model.zip' is invalid: give ppo, dqn"),
     ],
 )
 def test_bad_arguments_are_refused_with_the_valid_values(cli, argv, message, capsys):
@@ -206,6 +212,18 @@ def test_bad_arguments_are_refused_with_the_valid_values(cli, argv, message, cap
         CLIS[cli](argv)
     assert exit_info.value.code == 2
     assert message in capsys.readouterr().err
+
+
+def test_probe_grazing_reports_the_bent_share_and_each_static_hit(tmp_path, capsys):
+    assert grazing_cli.main(["--model", "dqn", "--episodes", "1"]) == 2  # no velocity commands to bend
+    assert "--model='dqn' flies 'discrete' actions: give a velocity-command policy" in capsys.readouterr().err
+    out = tmp_path / "grazing.json"
+    argv = ["--model", "ddpg", "--permutation", "perm2", "--episodes", "2", "--seed-start", "50000000"]
+    assert grazing_cli.main([*argv, "--out", str(out)]) == 0
+    figures = json.loads(out.read_text())
+    assert figures["episodes"] == 2 and figures["steps"] >= 2 and 0.0 <= figures["bent_share"] <= 1.0
+    assert figures["static_hits"] == len(figures["hits"])
+    assert all(h["failure"].startswith("static_") for h in figures["hits"])
 
 
 def test_evaluate_with_uavs_reports_per_uav_rows_with_the_uav_collision_rate(tmp_path):
