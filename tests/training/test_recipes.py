@@ -78,13 +78,16 @@ def test_every_committed_recipe_loads_with_all_its_phases_checked():
     ppo = load_recipe(RECIPES / "ppo.toml")  # the rehearsal PPO continued with a revisit cost beside its living cost
     assert ppo.start_from == "ppo_rehearsal" and ppo.preset(0).hyperparameters.mask_cost == 0
     assert ppo.preset(0).reward_scales == {"time": -0.02, "revisit": -0.3}
-    assert len(ppo.phases) == 4 and ppo.preset(1) == ppo.preset(0)  # two phases of the same settings
+    assert len(ppo.phases) == 5 and ppo.preset(1) == ppo.preset(0)  # two phases of the same settings
     third = ppo.preset(2)  # then one that only adds the proximity cost
     assert third.reward_scales == {**ppo.preset(0).reward_scales, "proximity": -0.05}
     assert third.hyperparameters == ppo.preset(0).hyperparameters and third.map_channels == ppo.preset(0).map_channels
     fourth = ppo.preset(3)  # then one that adds the movement cost and the idle cost at its scale
     assert fourth.reward_scales == {**third.reward_scales, "step": -0.1, "idle": -0.1}
     assert fourth.hyperparameters == third.hyperparameters and fourth.map_channels == third.map_channels
+    fifth = ppo.preset(4)  # then the same two costs doubled
+    assert fifth.reward_scales == {**third.reward_scales, "step": -0.2, "idle": -0.2}
+    assert fifth.hyperparameters == third.hyperparameters and fifth.map_channels == third.map_channels
 
 
 @pytest.mark.parametrize(
