@@ -53,7 +53,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     from uav_mujoco.agents.pretrained import load_policy
-    from uav_mujoco.agents.shield import shielded
+    from uav_mujoco.agents.shield import shielded_velocity
     from uav_mujoco.env.actions import CONTINUOUS
     from uav_mujoco.env.failures import FailureRecorder
 
@@ -67,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     if mode != CONTINUOUS:
         print(f"error: --model={args.model!r} flies {mode!r} actions: give a velocity-command policy", file=sys.stderr)
         return 2
-    shield = shielded(policy, env)
+    nav = env.unwrapped
     gaps, hits = [], []
     for i in range(args.episodes):
         obs, _ = env.reset(seed=args.seed_start + i)
@@ -75,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
         done, info = False, {}
         while not done:
             action = np.asarray(policy.predict(obs), dtype=np.float32)
-            episode.append(float(np.linalg.norm(np.clip(action, -1, 1) - shield(obs))))
+            episode.append(float(np.linalg.norm(np.clip(action, -1, 1) - shielded_velocity(nav, action))))
             obs, _, terminated, truncated, info = env.step(action)
             done = terminated or truncated
         gaps += episode

@@ -20,12 +20,21 @@ from uav_mujoco.env.actions import CONTINUOUS, DIRECTIONS, DISCRETE
 from uav_mujoco.env.shield import filter_velocity, masked_argmax, nearest_safe_move, safe_velocity
 
 
+def shielded_velocity(nav: Any, action: np.ndarray) -> np.ndarray:
+    """The velocity command the shield flies in place of ``action`` for the UAV of ``nav`` (a ``UavNavEnv``
+    in the continuous mode) now: ``safe_velocity`` on its offset, velocity and occupancy window."""
+    # the window is centred on the voxel of the body's position at the last kinematics pass
+    window_centre = nav.scene.grid.centre_of(nav.sensor.centre_index(nav.data.xpos[nav.sensor.uav_body]))
+    offset = nav.position - window_centre
+    command = safe_velocity(action, offset, nav.velocity, nav.occupancy_window(), nav.config.velocity_limits)
+    return command.astype(np.float32)
+
+
 def shielded(policy: Any, env) -> Callable[[dict], np.ndarray]:
     """``obs -> action`` of ``policy`` (``pretrained.Policy``) in ``env`` (the env it flies) with the shield."""
     nav = env.unwrapped
     mode = nav.config.action_mode
     model, vec_normalize = policy.loaded.model, policy.loaded.vec_normalize
-    limits = nav.config.velocity_limits
 
     def preferences(obs: dict) -> np.ndarray:
         batch = {k: np.asarray(v)[None] for k, v in obs.items()}
@@ -44,11 +53,7 @@ def shielded(policy: Any, env) -> Callable[[dict], np.ndarray]:
             return np.asarray(masked_argmax(preferences(obs), nav.action_masks()))
         action = np.asarray(policy.predict(obs), dtype=np.float32)
         if mode == CONTINUOUS:
-            # the window is centred on the voxel of the body's position at the last kinematics pass
-            window_centre = nav.scene.grid.centre_of(nav.sensor.centre_index(nav.data.xpos[nav.sensor.uav_body]))
-            offset = nav.position - window_centre
-            command = safe_velocity(action, offset, nav.velocity, nav.occupancy_window(), limits)
-            return command.astype(np.float32)
+            return shielded_velocity(nav, action)
         if nav.config.waypoint_snap:
             return DIRECTIONS[nearest_safe_move(action.astype(np.float64), nav.action_masks())].astype(np.float32)
         return filter_velocity(action, nav.occupancy_window()).astype(np.float32)
