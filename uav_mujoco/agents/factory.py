@@ -23,6 +23,7 @@ from uav_mujoco.agents.mask_margin import DQNMaskMargin
 from uav_mujoco.agents.nstep_replay import NStepDictReplayBuffer
 from uav_mujoco.agents.occupancy_penalty import move_end, occupied_share, path_contact, servo_end
 from uav_mujoco.agents.preset import DEFAULT_CONV2_PADDING, AgentPreset, DDPGHyperparameters, PPOHyperparameters
+from uav_mujoco.agents.prioritised_replay import PrioritisedDictReplayBuffer, train_prioritised
 from uav_mujoco.agents.seeds import ENV_SEED_STRIDE
 from uav_mujoco.agents.shield_target import shield_gap
 from uav_mujoco.env.shield import VelocityLimits
@@ -132,6 +133,9 @@ class DDPGTwoRates(DDPG):
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         policy: Any = self.policy
+        if isinstance(self.replay_buffer, PrioritisedDictReplayBuffer):  # the preset refuses a shared extractor
+            train_prioritised(self, gradient_steps, batch_size)
+            return
         if not policy.share_features_extractor:
             super().train(gradient_steps, batch_size)
             return
@@ -247,7 +251,8 @@ def hyperparameters(preset: AgentPreset) -> dict[str, Any]:
     hyper = asdict(preset.hyperparameters)
     hyper.pop("weight_decay", None)
     hyper.pop("gradient_steps_continued", None)
-    hyper.pop("n_step_returns", None)  # the replay buffer's (replay_settings)
+    for name in ("n_step_returns", "prioritised_replay", "prioritised_replay_beta"):
+        hyper.pop(name, None)  # the replay buffer's (replay_settings)
     sphere, servo = hyper.pop("occupancy_sphere", 0.0), hyper.pop("occupancy_servo", 0)
     if hyper.get("occupancy_penalty", 0.0) > 0.0:
         hyper["occupancy_channel"] = preset.occupancy_channel
@@ -300,6 +305,10 @@ def replay_settings(preset: AgentPreset) -> dict[str, Any]:
     if steps > 1:  # the preset refuses it beside collision_replay
         kwargs.update(n_steps=steps, gamma=preset.hyperparameters.gamma)
         return {"replay_buffer_class": NStepDictReplayBuffer, "replay_buffer_kwargs": kwargs}
+    alpha = getattr(preset.hyperparameters, "prioritised_replay", 0.0)
+    if alpha > 0.0:  # the preset refuses it beside collision_replay
+        kwargs.update(alpha=alpha, beta=preset.hyperparameters.prioritised_replay_beta)  # type: ignore[union-attr]
+        return {"replay_buffer_class": PrioritisedDictReplayBuffer, "replay_buffer_kwargs": kwargs}
     if preset.collision_replay <= 0.0:
         return {"replay_buffer_kwargs": kwargs}
     reward = preset.reward_config()

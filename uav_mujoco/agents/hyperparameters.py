@@ -117,9 +117,17 @@ class DDPGHyperparameters:
     n_step_returns: int = 1
     """Not in Table II: rewards summed into each replayed transition before it bootstraps (``nstep_replay.py``,
     SB3's off-policy ``n_steps`` for dict observations); 1: one-step TD targets."""
+    prioritised_replay: float = 0.0
+    """Not in Table II: the exponent alpha of proportional prioritised replay (``prioritised_replay.py``),
+    transitions drawn in proportion to |TD error| ** alpha; 0: uniform replay."""
+    prioritised_replay_beta: float = 0.4
+    """With ``prioritised_replay``: the exponent of the importance weights (1: the sampling bias undone)."""
 
     def __post_init__(self) -> None:
         _check_numbers(self, "hyperparameters")
+        for name in ("prioritised_replay", "prioritised_replay_beta"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ConfigError(f"hyperparameters.{name}={getattr(self, name)!r} is invalid: must be in [0, 1]")
         counts = ("batch_size", "buffer_size", "train_freq", "policy_delay", "n_step_returns")
         _at_least(self, "hyperparameters", counts, 1)
         _check_continued(self)

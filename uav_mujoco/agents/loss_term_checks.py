@@ -1,5 +1,6 @@
-"""The checks of the preset options that add a term to a loss or a replay batch (``collision_replay``,
-``occupancy_penalty`` and its shapes, ``shield_target`` and its margin, ``mask_margin``, ``mask_cost``):
+"""The checks of the preset options that add a term to a loss or change the replay batch
+(``collision_replay``, ``prioritised_replay``, ``occupancy_penalty`` and its shapes, ``shield_target`` and its
+margin, ``mask_margin``, ``mask_cost``):
 each needs the map channel, action mode and observations its term reads, and names what to change."""
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ if TYPE_CHECKING:
 def check_loss_terms(preset: AgentPreset) -> None:
     """Every check below, as ``AgentPreset`` runs them at construction."""
     check_collision_replay(preset)
+    check_prioritised_replay(preset)
     check_occupancy_penalty(preset)
     check_shield_target(preset)
     check_mask_terms(preset)
@@ -38,6 +40,29 @@ def check_collision_replay(preset: AgentPreset) -> None:
     require_known_voxels(preset, f"collision_replay={share}", discrete=True)
     if preset.vec_normalize:
         raise ConfigError(f"collision_replay={share} is invalid with vec_normalize = true (rewards are raw)")
+
+
+def check_prioritised_replay(preset: AgentPreset) -> None:
+    alpha = getattr(preset.hyperparameters, "prioritised_replay", 0.0)
+    if alpha == 0.0:
+        return
+    option = f"hyperparameters.prioritised_replay={alpha}"
+    clashes = {
+        "collision_replay": (preset.collision_replay, 0.0),
+        "hyperparameters.n_step_returns": (getattr(preset.hyperparameters, "n_step_returns", 1), 1),
+        "n_envs": (preset.n_envs, 1),
+    }
+    for name, (value, allowed) in clashes.items():
+        if value != allowed:
+            raise ConfigError(
+                f"{option} is invalid with {name}={value}: the prioritised buffer draws one env's one-step "
+                f"transitions (set {name} = {allowed}, or prioritised_replay = 0)"
+            )
+    if preset.policy.share_extractor:
+        raise ConfigError(
+            f"{option} is invalid with policy.share_extractor = true (its update has no weighted critic "
+            "loss); set one of them off"
+        )
 
 
 def check_occupancy_penalty(preset: AgentPreset) -> None:
