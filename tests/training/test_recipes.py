@@ -6,7 +6,7 @@ import csv
 import json
 import subprocess
 import sys
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
@@ -88,6 +88,11 @@ def test_every_committed_recipe_loads_with_all_its_phases_checked():
     fifth = ppo.preset(4)  # then the same two costs doubled
     assert fifth.reward_scales == {**third.reward_scales, "step": -0.2, "idle": -0.2}
     assert fifth.hyperparameters == third.hyperparameters and fifth.map_channels == third.map_channels
+    ddpg = load_recipe(RECIPES / "ddpg.toml")  # velocity commands, then the shield target, then prioritised replay
+    shield, replay = ddpg.preset(1).hyperparameters, ddpg.preset(2).hyperparameters
+    assert len(ddpg.phases) == 3 and shield.shield_target == 100 and shield.prioritised_replay == 0
+    assert replay == replace(shield, prioritised_replay=0.6, prioritised_replay_beta=0.4)
+    assert ddpg.preset(2).reward_scales == ddpg.preset(1).reward_scales
 
 
 @pytest.mark.parametrize(
