@@ -31,9 +31,8 @@ def test_new_transitions_take_the_largest_priority_and_updates_set_error_plus_ep
     buffer.update_priorities(np.array([0, 2]), np.array([-3.0, 0.0]))
     assert buffer.priorities[:4].tolist() == pytest.approx([3.0 + EPSILON, 1.0, EPSILON, 1.0])
     assert buffer.max_priority == pytest.approx(3.0 + EPSILON)
-    filled_more = buffer
     obs = {"x": np.array([[9]], np.float32)}
-    filled_more.add(obs, obs, np.zeros((1, 3), np.float32), np.array([0.0]), np.array([False]), [{}])
+    buffer.add(obs, obs, np.zeros((1, 3), np.float32), np.array([0.0]), np.array([False]), [{}])
     assert buffer.priorities[4] == pytest.approx(3.0 + EPSILON)
 
 

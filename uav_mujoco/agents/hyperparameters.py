@@ -125,9 +125,7 @@ class DDPGHyperparameters:
 
     def __post_init__(self) -> None:
         _check_numbers(self, "hyperparameters")
-        for name in ("prioritised_replay", "prioritised_replay_beta"):
-            if not 0.0 <= getattr(self, name) <= 1.0:
-                raise ConfigError(f"hyperparameters.{name}={getattr(self, name)!r} is invalid: must be in [0, 1]")
+        _in_unit_interval(self, "hyperparameters", ("prioritised_replay", "prioritised_replay_beta"))
         counts = ("batch_size", "buffer_size", "train_freq", "policy_delay", "n_step_returns")
         _at_least(self, "hyperparameters", counts, 1)
         _check_continued(self)
@@ -152,6 +150,12 @@ def _non_negative(owner: Any, where: str, names: tuple[str, ...]) -> None:
     for name in names:
         if getattr(owner, name) < 0:
             raise ConfigError(f"{where}.{name}={getattr(owner, name)!r} is invalid: must be a finite number >= 0")
+
+
+def _in_unit_interval(owner: Any, where: str, names: tuple[str, ...]) -> None:
+    for name in names:
+        if not 0.0 <= getattr(owner, name) <= 1.0:
+            raise ConfigError(f"{where}.{name}={getattr(owner, name)!r} is invalid: must be in [0, 1]")
 
 
 def _check_continued(hyper: DQNHyperparameters | DDPGHyperparameters) -> None:
