@@ -78,3 +78,32 @@ def _message(requested: str, error: BaseException) -> str:
         "libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1) or MUJOCO_GL=osmesa (apt-get install libosmesa6); "
         "set it before Python starts."
     )
+
+
+class ModelRenderer:
+    """A renderer made on first use and made again when the model changes (a new layout on a new model):
+    what an env's ``render()`` needs. ``render(model, data)`` gives an RGB frame of ``camera``."""
+
+    def __init__(self, height: int, width: int, camera: str | int):
+        self.height, self.width, self.camera = height, width, camera
+        self._renderer = None
+        self._model = None
+
+    def render(self, model, data):
+        if self._renderer is None or self._model is not model:
+            self.close()
+            self._renderer = make_renderer(model, self.height, self.width)
+            self._model = model
+        self._renderer.update_scene(data, camera=self.camera)
+        fast_render_flags(self._renderer.scene)
+        return self._renderer.render()
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+            self._model = None
+
+    def __getstate__(self) -> dict:
+        """Settings only: a GL context cannot be copied (a copy makes its own on first use)."""
+        return {**self.__dict__, "_renderer": None, "_model": None}

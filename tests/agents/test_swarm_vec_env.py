@@ -37,7 +37,7 @@ def test_the_arena_is_drawn_anew_every_layout_steps_truncating_every_slot():
     for step in range(3):
         _, _, dones, infos = venv.step(np.array([HOVER, HOVER]))
     assert dones.all() and all(info["TimeLimit.truncated"] for info in infos)
-    assert venv.env.scene.layout != layout and all(s == 0 for s in venv.env._steps)
+    assert venv.env.scene.layout != layout and all(s == 0 for s in venv.env.task.steps)
 
 
 def test_one_unchanged_sb3_model_learns_from_every_uav():

@@ -337,11 +337,11 @@ def test_bad_env_config_is_refused_at_construction(kwargs, match):
 def test_rgb_array_render_is_lazy_and_closed():
     env = gym.make(ENV_IDS["perm2"], render_mode="rgb_array")
     env.reset(seed=0)
-    assert env.unwrapped._renderer is None
+    assert env.unwrapped._viewer._renderer is None
     frame = env.render()
     assert frame.shape == (480, 640, 3) and frame.mean() > 10
     env.close()
-    assert env.unwrapped._renderer is None
+    assert env.unwrapped._viewer._renderer is None
 
 
 def test_make_vec_works():

@@ -32,6 +32,7 @@ import gymnasium as gym
 import numpy as np
 
 from uav_mujoco.env.actions import CONTINUOUS, DIRECTIONS, DISCRETE, continuous_vector, discrete_index
+from uav_mujoco.env.physics import uav_contacts
 
 FAILURE_CLASSES = (
     "static_mapped",
@@ -127,16 +128,6 @@ def _occupied(occupancy: np.ndarray, first: np.ndarray, grid, point: np.ndarray)
     if (local < 0).any() or (local >= np.asarray(occupancy.shape)).any():
         return False
     return bool(occupancy[tuple(local)])
-
-
-def uav_contacts(data: Any, own: int) -> list[tuple[int, np.ndarray]]:
-    """(the other geom, the world contact point) of each contact geom ``own`` is in now."""
-    out = []
-    for c in data.contact[: data.ncon]:
-        geoms = (int(c.geom1), int(c.geom2))
-        if own in geoms:
-            out.append((geoms[1] if geoms[0] == own else geoms[0], np.array(c.pos)))
-    return out
 
 
 def _uav_contacts(flight: Flight) -> list[tuple[int, np.ndarray]]:

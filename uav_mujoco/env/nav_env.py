@@ -1,26 +1,26 @@
-"""The Gymnasium navigation env: a thin shell wiring scene, UAV body, voxel sensor and reward terms."""
+"""The Gymnasium navigation env: a thin shell over the physics part (``physics.UavPhysics``: model, data,
+UAV body, substeps, movers, contacts) and the task part (``task.NavTask``: episode, action mode, sensor,
+reward terms, termination, observation), for one UAV; ``multi.parallel_env`` is the same two for many."""
 
 from __future__ import annotations
 
-from math import inf
 from typing import Any, Callable
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 
-from uav_mujoco.env import rewards
-from uav_mujoco.env.actions import ActionMode, action_space, make_action_mode
+from uav_mujoco.env.actions import ActionMode, action_space
 from uav_mujoco.env.config import PERMUTATIONS, EnvConfig, algorithm_argument, constructor_config, permutation_config
 from uav_mujoco.env.mixture import MixedPermutationEnv, is_mixture, mixture_parts
-from uav_mujoco.env.observation import observation_space, observe, step_info
-from uav_mujoco.env.rewards import clearance_gap
+from uav_mujoco.env.observation import observation_space
+from uav_mujoco.env.physics import UavPhysics
 from uav_mujoco.env.sensor import VoxelSensor
 from uav_mujoco.env.shield import safe_moves
-from uav_mujoco.env.spawn import Episode, goal_clearance, sample_episode
-from uav_mujoco.gl import fast_render_flags, make_renderer
-from uav_mujoco.lattice.planning import GridPlanner
-from uav_mujoco.scene.build import KIND_DYNAMIC, Scene, build_scene
+from uav_mujoco.env.spawn import Episode
+from uav_mujoco.env.task import NavTask
+from uav_mujoco.gl import ModelRenderer
+from uav_mujoco.scene.build import Scene, build_scene
 from uav_mujoco.scene.reuse import ReusedModel
 
 
@@ -51,15 +51,10 @@ class UavNavEnv(gym.Env):
         self.metadata = {**self.metadata, "render_fps": 1.0 / config.period}
         self.action_space = action_space(config.action_mode)
         self.observation_space = observation_space(config)
-        # None until the first reset() builds them (step and render check ``episode`` first)
-        self.scene: Scene = None  # type: ignore[assignment]
-        self.data: mujoco.MjData = None  # mujoco has no type information: any value type-checks
-        self.sensor: VoxelSensor = None  # type: ignore[assignment]
-        self.episode: Episode = None  # type: ignore[assignment]
-        self.mode: ActionMode = None  # type: ignore[assignment]
-        self._renderer: mujoco.Renderer | None = None
-        self._render_model: mujoco.MjModel | None = None
-        self._planner: GridPlanner | None = None
+        self.physics: UavPhysics = None  # type: ignore[assignment]
+        """Model, data, body and substep loop of the current layout's model (None until the first reset)."""
+        self.task = NavTask(config, n_uavs=1)
+        self._viewer = ModelRenderer(config.render_height, config.render_width, config.render_camera)
         self._reused = ReusedModel(config.scene) if config.reuse_model else None
         self._ended = False
         self.on_substep: Callable[[], None] | None = None
@@ -68,67 +63,60 @@ class UavNavEnv(gym.Env):
     # -- episode -------------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        cfg = self.config
         # An empty arena without movers has one layout only: it is built once, from a generator of its
         # own, so that the episode a seed gives does not depend on the env's history.
-        if self.scene is None or not self._layout_is_fixed():
-            rng = np.random.default_rng(0) if self._layout_is_fixed() else self.np_random
-            self._use_scene(build_scene(cfg.scene, rng, reuse=self._reused))
-        scene = self.scene
-        self.sensor.reset()
+        fixed = self._layout_is_fixed()
+        if self.scene is None or not fixed:
+            rng = np.random.default_rng(0) if fixed else self.np_random
+            self._use_scene(build_scene(self.config.scene, rng, reuse=self._reused))
+        scene, task = self.scene, self.task
         movers_start = scene.movers.reset()
-        self.episode = sample_episode(
-            scene,
-            self.np_random,
-            cfg.target_distance,
-            cfg.distance_tolerance,
-            cfg.spawn_clearance,
-            avoid=movers_start,
-            avoid_radius=cfg.mover_clearance,
-            goal_avoid_radius=goal_clearance(cfg.scene),
-            planner=self._planner,
-        )
-        data = self.data
-        mujoco.mj_resetData(scene.model, data)
-        data.qpos[scene.uav_qpos] = self.episode.start
-        data.mocap_pos[scene.goal_mocap] = self.episode.goal
-        if len(scene.mover_mocap):
-            data.mocap_pos[scene.mover_mocap] = movers_start
-        mujoco.mj_forward(scene.model, data)
-        self._steps = 0
-        self._path_length = 0.0
+        episode = task.draw_episodes(scene, self.np_random, movers_start)[0]
+        self.physics.reset([episode.start], [episode.goal], movers_start)
+        task.begin(0, episode)
         self._ended = False
-        self._distance = self.distance_to_goal
-        self._visited[:] = False
-        if cfg.reward.revisit:  # the memory costs ~7 us a step: kept only where its term counts
-            self._visited[self._voxel_of(self.position)] = True
-        _, info = self._info(terms={name: 0.0 for name in rewards.TERMS}, success=False, collision="none")
-        return self._observation(), info
+        return task.first(self.physics, 0)
 
     def _use_scene(self, scene: Scene) -> None:
-        cfg = self.config
-        same_model = self.scene is not None and self.scene.model is scene.model
-        self.scene = scene
-        self._planner = GridPlanner(scene.occupied)
-        self._visited = np.zeros(scene.occupied.shape, dtype=bool)
-        """Lattice voxels the UAV has been in since the reset (for the revisit term)."""
-        if same_model:
-            self.sensor.set_static(scene.occupied)
-            return
-        self.data = mujoco.MjData(scene.model)
-        self.sensor = VoxelSensor(scene.model, scene.grid, scene.occupied, scene.mover_geoms, scene.uav_body, cfg.map)
-        self.mode = make_action_mode(cfg, scene.grid)
-        self._dt = dt = float(scene.model.opt.timestep)
-        self._substep_times = dt * np.arange(1, cfg.substeps + 1)
-        self._mover_every = max(1, int(round(MOVER_UPDATE / dt)))
+        new_model = self.physics is None or self.physics.model is not scene.model
+        if new_model:
+            self.physics = UavPhysics(scene, self.config.substeps)
+        else:
+            self.physics.use_scene(scene)
+        self.task.use_scene(scene, new_model)
 
     def _layout_is_fixed(self) -> bool:
         return self.config.scene.kind == "empty" and self.config.scene.n_movers == 0
 
+    # -- the parts, by the names the env has always had ----------------------------------------------
+    @property
+    def scene(self) -> Scene:
+        """The arena of the current episode (None before the first reset)."""
+        return self.physics.scene if self.physics is not None else None
+
+    @property
+    def data(self) -> mujoco.MjData:
+        return self.physics.data if self.physics is not None else None
+
+    @property
+    def sensor(self) -> VoxelSensor:
+        """The UAV's map sensor."""
+        return self.task.sensors[0]
+
+    @property
+    def mode(self) -> ActionMode:
+        """The UAV's action mode (its controller)."""
+        return self.task.modes[0]
+
+    @property
+    def episode(self) -> Episode:
+        """The current episode's start and goal (None before the first reset)."""
+        return self.task.episodes[0] if self.task.episodes else None  # type: ignore[return-value]
+
     @property
     def steps_taken(self) -> int:
         """Steps since the last reset."""
-        return self._steps
+        return self.task.steps[0]
 
     @property
     def distance_to_goal(self) -> float:
@@ -137,24 +125,18 @@ class UavNavEnv(gym.Env):
 
     @property
     def position(self) -> np.ndarray:
-        """The UAV's centre in world coordinates (m), read from its slide joints."""
-        return self.data.qpos[self.scene.uav_qpos].copy()
+        """The UAV's centre in world coordinates (m)."""
+        return self.physics.position(0)
 
     @property
     def velocity(self) -> np.ndarray:
         """The UAV's velocity in m/s."""
-        return self.data.qvel[self.scene.uav_dof].copy()
-
-    def _voxel_of(self, position: np.ndarray) -> tuple[int, ...]:
-        """The lattice voxel the UAV is in (the sensor's map centre), as an index tuple."""
-        return tuple(int(i) for i in self.sensor.centre_index(position))
+        return self.physics.velocity(0)
 
     def place_uav(self, position, velocity=(0.0, 0.0, 0.0)) -> None:
         """Put the UAV at ``position`` with ``velocity`` (for tests and scripted starts); the goal stays."""
-        self.data.qpos[self.scene.uav_qpos] = np.asarray(position, dtype=np.float64)
-        self.data.qvel[self.scene.uav_dof] = np.asarray(velocity, dtype=np.float64)
-        mujoco.mj_forward(self.scene.model, self.data)
-        self._distance = self.distance_to_goal
+        self.physics.place(0, position, velocity)
+        self.task.distance[0] = self.distance_to_goal
 
     def step(self, action):
         if self.episode is None:
@@ -163,48 +145,9 @@ class UavNavEnv(gym.Env):
             raise RuntimeError(
                 "step() called after the episode terminated (success or collision): call env.reset() first"
             )
-        mode, scene, data, cfg = self.mode, self.scene, self.data, self.config
-        command = mode.command(action)
-        start = self.position
-        model, qpos, times = scene.model, scene.uav_qpos, self._substep_times
-        mode.begin(command, start, self.velocity, times)
-        collision = "none"
-        movers, mover_every = len(scene.mover_mocap) > 0, self._mover_every
-        for k in range(cfg.substeps):
-            if movers and k % mover_every == 0:
-                chunk = min(mover_every, cfg.substeps - k) * self._dt
-                data.mocap_pos[scene.mover_mocap] = scene.movers.advance(chunk)
-            data.ctrl[:3] = mode.control(k, data.qpos[qpos])
-            mujoco.mj_step(model, data)
-            if self.on_substep is not None:
-                mujoco.mj_kinematics(model, data)  # the hook sees the poses at qpos (mj_step leaves its start's)
-                self.on_substep()
-            if data.ncon:
-                collision = self._collision_kind()
-                if collision != "none":
-                    break
-        # mj_step leaves body and geom poses at the last substep's start: bring them to qpos, so that the
-        # map (built from data.xpos) is centred on the voxel obs["offset"] is measured in
-        mujoco.mj_kinematics(model, data)
-        position = self.position
-        self._path_length += float(np.linalg.norm(position - start))
-        previous, self._distance = self._distance, float(np.linalg.norm(self.episode.goal - position))
-        collided = collision != "none"
-        success = not collided and self._distance < cfg.goal_epsilon
-        revisited = False
-        if cfg.reward.revisit:
-            voxel = self._voxel_of(position)
-            revisited = bool(self._visited[voxel])
-            self._visited[voxel] = True
-        near = self.sensor.dynamic_neighbours(data) if cfg.reward.proximity and not collided else 0
-        gap = clearance_gap(cfg, self.sensor, position) if cfg.reward.clearance and not collided else inf
-        terms = rewards.step_terms(
-            success, collided, previous, self._distance, command, revisited, near, gap, cfg.clearance_margin
-        )
-        self._steps += 1
-        self._ended = success or collided
-        reward, info = self._info(terms, success, collision)
-        return self._observation(), reward, self._ended, False, info
+        out = self.task.step(self.physics, {0: action}, self.on_substep)[0]
+        self._ended = out.terminated
+        return out.observation, out.reward, out.terminated, False, out.info
 
     def occupancy_window(self) -> np.ndarray:
         """The occupancy layer of the map at the UAV's position now (static obstacles and movers), whatever
@@ -216,71 +159,20 @@ class UavNavEnv(gym.Env):
         the discrete mode and snapped waypoints (the interface of sb3-contrib's maskable algorithms)."""
         return safe_moves(self.occupancy_window())
 
-    def _collision_kind(self) -> str:
-        scene, data = self.scene, self.data
-        pairs = data.contact.geom[: data.ncon]
-        others = np.where(pairs[:, 0] == scene.uav_geom, pairs[:, 1], pairs[:, 0])
-        touching = (pairs == scene.uav_geom).any(axis=1)
-        if not touching.any():
-            return "none"
-        kinds = scene.geom_kind[others[touching]]
-        return "dynamic" if (kinds == KIND_DYNAMIC).any() else "static"
-
-    def _observation(self) -> dict[str, np.ndarray]:
-        return observe(
-            self.config, self.sensor, self.data, self.scene.grid, self.episode.goal, self.position, self.velocity
-        )
-
-    def _info(self, terms: dict[str, float], success: bool, collision: str) -> tuple[float, dict[str, Any]]:
-        reward, scaled = self.config.reward.combine(terms)
-        episode = self.episode
-        return reward, step_info(
-            scaled,
-            success,
-            collision,
-            self._distance,
-            self._path_length,
-            episode.start,
-            episode.goal,
-            episode.optimal_length,
-            self._steps,
-        )
-
     # -- rendering -----------------------------------------------------------------------------------
     def render(self):
-        if self.render_mode != "rgb_array" or self.data is None:
+        if self.render_mode != "rgb_array" or self.physics is None:
             return None
-        if self._renderer is None or self._render_model is not self.scene.model:
-            self._close_renderer()
-            self._renderer = make_renderer(self.scene.model, self.config.render_height, self.config.render_width)
-            self._render_model = self.scene.model
-        self._renderer.update_scene(self.data, camera=self.config.render_camera)
-        fast_render_flags(self._renderer.scene)
-        return self._renderer.render()
-
-    def _close_renderer(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
-            self._render_model = None
+        return self._viewer.render(self.physics.model, self.physics.data)
 
     def close(self) -> None:
-        self._close_renderer()
+        self._viewer.close()
         super().close()
 
     # -- copying -------------------------------------------------------------------------------------
     def __getstate__(self) -> dict[str, Any]:
-        """Everything but the renderer (a GL context cannot be copied; a copy makes its own lazily)."""
-        state = self.__dict__.copy()
-        state["_renderer"] = None
-        state["_render_model"] = None
-        state["on_substep"] = None
-        return state
-
-
-MOVER_UPDATE = 0.1
-"""Seconds between mover position updates within a step: a mover (at most ~1 m/s) jumps at most 0.1 m,
-less than the 0.4 m contact distance of a mover and the UAV, so it cannot pass through the UAV unseen."""
+        """Everything but the substep hook (a copy renders with a GL context of its own, made lazily)."""
+        return {**self.__dict__, "on_substep": None}
 
 
 def make_env(permutation: str, algorithm: str | None = None, **overrides: Any) -> gym.Env:
