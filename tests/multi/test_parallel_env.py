@@ -199,3 +199,20 @@ def test_the_proximity_cost_counts_another_uav_beside_a_uav():
     env.place_uav(1, env.position(0) + np.array([0.5, 0.0, 0.0]))  # one voxel beside UAV 0
     _, _, _, _, infos = env.step(dict.fromkeys(env.agents, HOVER))
     assert infos["uav_0"]["reward_proximity"] < 0.0 and infos["uav_1"]["reward_proximity"] < 0.0
+
+
+def test_a_parked_uav_stays_parked_while_the_others_fly_on():
+    # the two UAVs collide as the last flyers of their step; one is respawned and flies on: the parked one
+    # keeps no velocity command, so it cannot drift back toward the arena
+    env = parallel_env("perm1", n_uavs=2, algorithm="dqn")
+    env.reset(seed=0)
+    centre = np.array([0.25, 0.25, 2.25])
+    env.place_uav(0, centre)
+    env.place_uav(1, centre + [1.0, 0.0, 0.0])
+    env.step({"uav_0": RIGHT, "uav_1": LEFT})
+    assert env.agents == [] and env.outcomes == ["uav", "uav"]
+    parked = env.position(1)
+    env.respawn("uav_0")
+    for _ in range(5):
+        env.step({"uav_0": HOVER})
+    assert np.allclose(env.position(1), parked)

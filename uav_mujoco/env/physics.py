@@ -134,8 +134,9 @@ class UavPhysics:
         mujoco.mj_forward(self.model, self.data)
 
     def park(self, indices: list[int], positions: list[np.ndarray]) -> None:
-        """Move UAVs ``indices`` to ``positions`` at rest (out of the arena)."""
+        """Move UAVs ``indices`` to ``positions``, at rest and with their commands zeroed, so they stay there."""
         for i, position in zip(indices, positions):
+            self.body.stop(self.data, i)
             self.body.place(self.data, i, position, (0.0, 0.0, 0.0))
         if indices:
             mujoco.mj_kinematics(self.model, self.data)
