@@ -15,8 +15,7 @@ of the same model is timed; beside its rate each figure gives the shares of that
 updates (``train()``) and in the vector env's ``step()`` (resets included). Every measurement runs in a
 fresh process with torch at 2 threads and OpenMP's default wait policy (what
 ``training/run_curriculum.py --torch-threads auto`` uses on a quiet machine), the glibc malloc tuning of
-``uav_mujoco.training.allocator`` on. DDPG's tuned preset is measured as committed, with
-``policy.share_extractor = true`` (one extractor trained by the critic, ``DDPGTwoRates``) and with TD3's
+``uav_mujoco.training.allocator`` on. DDPG's tuned preset is measured as committed and with TD3's
 delayed actor (``hyperparameters.policy_delay = 2``, target noise 0.2). An off-policy preset's update
 schedule is the one its curriculum stage trains with: ``gradient_steps`` on permutation 1 (the first stage,
 new weights), ``gradient_steps_continued`` where the preset sets it on every other permutation (stages
@@ -167,12 +166,11 @@ def main() -> None:
                 base = changes_of[algorithm]
                 options = [({}, "")]
                 if algorithm == "ddpg" and variant == "tuned":
-                    options.append(({"policy": {"share_extractor": True}}, " + share_extractor"))
                     td3 = {"policy_delay": 2, "target_policy_noise": 0.2, "target_noise_clip": 0.5}
                     options.append(({"hyperparameters": td3}, " + TD3 policy_delay 2"))
                 for changes, label in options:
                     refusal = refused(algorithm, variant, combined(base, changes))
-                    if refusal:  # e.g. share_extractor with an occupancy penalty from --set
+                    if refusal:  # e.g. an option --set turns on that the preset cannot read
                         print(f"{algorithm} {variant}{label}: skipped, {refusal}", flush=True)
                         continue
                     for permutation in args.permutations.split(","):

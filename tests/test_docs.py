@@ -133,19 +133,23 @@ def test_the_readme_env_snippet_runs():
     assert scope["obs"]["map"].shape == (1, 15, 15, 15)
 
 
-def test_the_readme_snippet_flies_the_committed_dqn_in_perm6(capsys):
+def printed_outcome(snippet: str) -> list[str]:
+    """What the snippet's ``print(...)  # A B: ...`` line says it prints (the words before the colon)."""
+    comment = next(line for line in snippet.splitlines() if line.startswith("print(")).split("#", 1)[1]
+    return comment.split(":", 1)[0].split()
+
+
+def test_the_readme_snippet_flies_the_committed_dqn_in_perm6_to_the_outcome_it_states(capsys):
     snippet = next(b for b in python_blocks(ROOT / "README.md") if "load_policy(" in b)
     assert len([line for line in snippet.splitlines() if line.strip()]) <= 8
     exec(compile(snippet, "README.md", "exec"), {})
-    success, collision = capsys.readouterr().out.split()
-    assert (success, collision) in {("True", "none"), ("False", "none"), ("False", "static"), ("False", "dynamic")}
+    assert capsys.readouterr().out.split() == printed_outcome(snippet)
 
 
-def test_the_getting_started_policy_snippet_runs(capsys):
+def test_the_getting_started_policy_snippet_prints_the_outcome_it_states(capsys):
     snippet = next(b for b in python_blocks(ROOT / "docs" / "getting-started.md") if "load_policy(" in b)
     exec(compile(snippet, "getting-started.md", "exec"), {})
-    success, collision, steps = capsys.readouterr().out.split()
-    assert success in {"True", "False"} and collision in {"none", "static", "dynamic"} and int(steps) >= 1
+    assert capsys.readouterr().out.split() == printed_outcome(snippet)
 
 
 def test_the_readme_export_command_writes_a_loadable_scene(tmp_path):

@@ -11,8 +11,8 @@ torch = pytest.importorskip("torch")
 from stable_baselines3.common.buffers import DictReplayBuffer  # noqa: E402
 
 from uav_mujoco import UavNavEnv  # noqa: E402
-from uav_mujoco.agents.collision_replay import CollisionReplayBuffer, occupied_neighbours, waypoint_into  # noqa: E402
 from uav_mujoco.agents.preset import AgentPreset  # noqa: E402
+from uav_mujoco.agents.terms.collision_replay import CollisionReplayBuffer, occupied_neighbours, waypoint_into  # noqa: E402
 from uav_mujoco.env.actions import DIRECTIONS, HOVER, direction_index  # noqa: E402
 from uav_mujoco.errors import ConfigError  # noqa: E402
 

@@ -1,4 +1,4 @@
-"""DDPG's variants (shared extractor, TD3 options) and the optimizers every model gets."""
+"""DDPG's TD3 options and the optimizers every model gets."""
 
 from pathlib import Path
 
@@ -12,48 +12,6 @@ from uav_mujoco.errors import ConfigError  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "training" / "run_curriculum.py"
-
-
-def test_ddpg_shared_extractor_is_trained_by_the_critic_alone(tmp_path):
-    from uav_mujoco.agents.factory import DDPGTwoRates, build_model, make_vec_env
-
-    tiny = {"learning_starts": 50, "batch_size": 32, "buffer_size": 2000, "train_freq": 25, "gradient_steps": 2}
-    changes = {"policy": {"share_extractor": True}, "hyperparameters": tiny}
-    preset = AgentPreset.load("ddpg", "tuned").with_changes(changes)
-    venv = make_vec_env("perm1", preset, 0)
-    model = build_model(preset, venv, 0)
-    policy = model.policy
-    assert policy.actor.features_extractor is policy.critic.features_extractor
-    assert policy.actor_target.features_extractor is policy.critic_target.features_extractor
-    shared = {id(p) for p in policy.actor.features_extractor.parameters()}
-    in_group = lambda opt: {id(p) for group in opt.param_groups for p in group["params"]}  # noqa: E731
-    assert not shared & in_group(policy.actor.optimizer) and shared <= in_group(policy.critic.optimizer)
-
-    def snapshot(module):
-        return {k: v.clone() for k, v in module.state_dict().items()}
-
-    # with the critic's learning rate at 0 only the actor learns: the extractor must not move
-    model.critic_learning_rate = 0.0
-    extractor, mu = snapshot(policy.actor.features_extractor), snapshot(policy.actor.mu)
-    model.learn(total_timesteps=150)
-    assert all(torch.equal(v, policy.actor.features_extractor.state_dict()[k]) for k, v in extractor.items())
-    assert any(not torch.equal(v, policy.actor.mu.state_dict()[k]) for k, v in mu.items())
-    model.critic_learning_rate = 1e-3
-    model.learn(total_timesteps=100, reset_num_timesteps=False)
-    assert any(not torch.equal(v, policy.actor.features_extractor.state_dict()[k]) for k, v in extractor.items())
-    # exactly one soft update of the shared extractor's target per gradient step (SB3's sharing does two)
-    target = snapshot(policy.actor_target.features_extractor)
-    model.train(gradient_steps=1, batch_size=32)
-    online = dict(policy.actor.features_extractor.named_parameters())
-    for k, v in policy.actor_target.features_extractor.named_parameters():
-        expected = (1 - model.tau) * target[k] + model.tau * online[k]
-        assert torch.allclose(v, expected, atol=1e-7), k
-    model.save(tmp_path / "shared")
-    loaded = DDPGTwoRates.load(tmp_path / "shared", env=venv)
-    assert loaded.actor.features_extractor is loaded.critic.features_extractor
-    assert len(in_group(loaded.critic.optimizer)) == len(in_group(policy.critic.optimizer))
-    loaded.learn(total_timesteps=60, reset_num_timesteps=False)
-    venv.close()
 
 
 def test_ddpg_td3_options_delay_the_actor_and_are_checked():

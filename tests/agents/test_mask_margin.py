@@ -7,8 +7,8 @@ import pytest
 torch = pytest.importorskip("torch")
 pytest.importorskip("stable_baselines3")
 
-from uav_mujoco.agents.mask_margin import margin_loss, masked_moves  # noqa: E402
 from uav_mujoco.agents.preset import AgentPreset  # noqa: E402
+from uav_mujoco.agents.terms.mask_margin import margin_loss, masked_moves  # noqa: E402
 from uav_mujoco.env.actions import HOVER, direction_index  # noqa: E402
 from uav_mujoco.errors import ConfigError  # noqa: E402
 
@@ -59,28 +59,27 @@ def test_the_margin_costs_the_best_masked_move_until_it_is_margin_below_the_best
     assert q.grad.tolist() == [[0.0, third, 0.0, 0.0], [0.0] * 4, [0.0] * 4]  # the allowed values are not moved
 
 
-def test_dqn_learns_the_mask_and_keeps_its_margin_after_loading(tmp_path):
-    from uav_mujoco.agents.factory import ALGORITHM_CLASSES, build_model, make_vec_env
+def test_dqn_learns_the_mask_faster_than_without_the_term_and_gets_it_back_when_loaded(tmp_path):
+    from uav_mujoco.agents.factory import build_model, load_to_continue, make_vec_env
+    from uav_mujoco.agents.terms.mask_margin import MaskMargin
 
     preset = margin_preset(hyperparameters={"learning_rate": 1e-3, "learning_starts": 300})
     venv = make_vec_env("perm6", preset, 0)
-    model = build_model(preset, venv, 0)
-    assert model.mask_margin == 5.0 and model.occupancy_channel == 0
-    model.learn(total_timesteps=300)  # fills the buffer; no update yet
-    batch = model.replay_buffer.sample(256)
-    masked = masked_moves(batch.observations["map"], 0)
-    assert masked.any()
-
-    def excess():
+    excess = {}
+    for margin in (5.0, 0.0):
+        model = build_model(preset.with_changes({"hyperparameters": {"mask_margin": margin}}), venv, 0)
+        model.learn(total_timesteps=300)  # fills the buffer; no update yet
+        batch = model.replay_buffer.sample(256)
+        masked = masked_moves(batch.observations["map"], 0)
+        assert masked.any()
+        model.train(gradient_steps=150, batch_size=64)
         with torch.no_grad():
-            return float(margin_loss(model.q_net(batch.observations), masked, 5.0))
-
-    before = excess()
-    model.train(gradient_steps=150, batch_size=64)
-    assert excess() < 0.4 * before  # measured: 2.13 -> 0.56; without the term 2.13 -> 1.61
+            excess[margin] = float(margin_loss(model.q_net(batch.observations), masked, 5.0))
+    # the control is the same update without the term, from the same seed and batches
+    assert excess[5.0] < 0.5 * excess[0.0], excess
     model.save(tmp_path / "m.zip")
-    loaded = ALGORITHM_CLASSES["dqn"].load(tmp_path / "m.zip", env=venv)
-    assert loaded.mask_margin == 5.0
+    loaded = load_to_continue(preset, tmp_path / "m.zip", venv, 0)  # the zip holds no terms: the preset does
+    assert [(type(t), t.margin, t.channel) for t in loaded.terms] == [(MaskMargin, 5.0, 0)]
     venv.close()
 
 

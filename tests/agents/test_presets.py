@@ -11,6 +11,7 @@ pytest.importorskip("stable_baselines3")
 
 from uav_mujoco.agents.overrides import parse_assignment  # noqa: E402
 from uav_mujoco.agents.preset import PRESET_FILES, AgentPreset  # noqa: E402
+from uav_mujoco.agents.terms import REMOVED  # noqa: E402
 from uav_mujoco.errors import ConfigError  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -120,7 +121,13 @@ def test_an_agent_preset_round_trips_through_its_serialised_form(algorithm):
         assert AgentPreset.from_dict(json.loads(json.dumps(preset.to_dict()))) == preset
     record = json.loads((ROOT / "results" / "policies" / algorithm / "policy.json").read_text())
     committed = AgentPreset.from_dict(record["preset"])
-    assert committed.to_dict() == record["preset"]  # policy.json holds exactly the serialised preset
+    # policy.json holds exactly the serialised preset, and the removed options (agents/terms: REMOVED) at "off"
+    saved = {k: dict(v) if isinstance(v, dict) else v for k, v in record["preset"].items()}
+    for table, removed in REMOVED.items():
+        for name, off in removed.items():
+            if name in saved.get(table, {}):
+                assert saved[table].pop(name) == off, (table, name)
+    assert committed.to_dict() == saved
     with pytest.raises(AttributeError):  # frozen
         committed.algorithm = "ppo"  # type: ignore[misc]
 

@@ -10,7 +10,7 @@ pytest.importorskip("stable_baselines3")
 from gymnasium import spaces  # noqa: E402
 
 from uav_mujoco.agents.preset import AgentPreset  # noqa: E402
-from uav_mujoco.agents.prioritised_replay import EPSILON, PrioritisedDictReplayBuffer  # noqa: E402
+from uav_mujoco.agents.terms.prioritised_replay import EPSILON, PrioritisedDictReplayBuffer  # noqa: E402
 from uav_mujoco.errors import ConfigError  # noqa: E402
 
 SPACE = spaces.Dict({"x": spaces.Box(-1e6, 1e6, (1,))})
@@ -70,10 +70,8 @@ def test_bad_settings_are_refused_where_they_enter():
         ddpg.with_changes({"hyperparameters": {"prioritised_replay": 2}})
     with pytest.raises(ConfigError, match=r"prioritised_replay_beta=-0.1 is invalid: must be in \[0, 1\]"):
         ddpg.with_changes({"hyperparameters": {"prioritised_replay": 0.6, "prioritised_replay_beta": -0.1}})
-    with pytest.raises(ConfigError, match="prioritised_replay=0.6 is invalid with hyperparameters.n_step_returns=3"):
-        ddpg.with_changes({"hyperparameters": {"prioritised_replay": 0.6, "n_step_returns": 3}})
-    with pytest.raises(ConfigError, match="prioritised_replay=0.6 is invalid with policy.share_extractor = true"):
-        ddpg.with_changes({"hyperparameters": {"prioritised_replay": 0.6}, "policy": {"share_extractor": True}})
+    with pytest.raises(ConfigError, match="prioritised_replay=0.6 is invalid with n_envs=2"):
+        ddpg.with_changes({"hyperparameters": {"prioritised_replay": 0.6}, "n_envs": 2})
 
 
 def test_ddpg_trains_on_prioritised_batches_and_keeps_them_after_loading(tmp_path):

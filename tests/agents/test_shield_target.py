@@ -8,7 +8,7 @@ torch = pytest.importorskip("torch")
 pytest.importorskip("stable_baselines3")
 
 from uav_mujoco.agents.preset import AgentPreset  # noqa: E402
-from uav_mujoco.agents.shield_target import near_walls, shield_gap  # noqa: E402
+from uav_mujoco.agents.terms.shield_target import near_walls, shield_gap  # noqa: E402
 from uav_mujoco.env.config import EnvConfig  # noqa: E402
 from uav_mujoco.env.shield import safe_velocity  # noqa: E402
 from uav_mujoco.errors import ConfigError  # noqa: E402
@@ -62,42 +62,25 @@ def shield_preset(pull=30.0, **changes):
     return AgentPreset.load("ddpg", "tuned").with_changes(recipe).with_changes(changes)
 
 
-def test_ddpg_actor_reads_the_critic_minus_the_shield_gap_and_keeps_it_after_loading(tmp_path):
-    from uav_mujoco.agents.factory import ALGORITHM_CLASSES, build_model, make_vec_env
+def test_ddpg_gets_the_shield_target_as_an_actor_cost_of_the_gap_and_gets_it_back_when_loaded(tmp_path):
+    from uav_mujoco.agents.factory import build_model, load_to_continue, make_vec_env
+    from uav_mujoco.agents.terms.shield_target import ShieldTarget
 
     preset = shield_preset(hyperparameters={"buffer_size": 2000})
     venv = make_vec_env("perm2", preset, 0)
     model = build_model(preset, venv, 0)
     model.learn(total_timesteps=120)
+    (term,) = model.terms
+    assert isinstance(term, ShieldTarget) and term.limits == LIMITS and term.channel == 1
     batch = model.replay_buffer.sample(32)
     actions = torch.ones(32, 3)
     with torch.no_grad():
-        plain = type(model.critic).q1_forward(model.critic, batch.observations, actions)
         gap = shield_gap(batch.observations, actions, 1, LIMITS).unsqueeze(1)
-        assert torch.allclose(model.critic.q1_forward(batch.observations, actions), plain - 30.0 * gap)
+        assert gap.max() > 0 and torch.equal(term.actor_cost(model, batch.observations, actions), 30.0 * gap)
     model.save(tmp_path / "m.zip")
-    loaded = ALGORITHM_CLASSES["ddpg"].load(tmp_path / "m.zip", env=venv)
-    with torch.no_grad():
-        assert torch.allclose(loaded.critic.q1_forward(batch.observations, actions), plain - 30.0 * gap)
+    loaded = load_to_continue(preset, tmp_path / "m.zip", venv, 0)
+    assert [(type(t), t.pull, t.limits) for t in loaded.terms] == [(ShieldTarget, 30.0, LIMITS)]
     venv.close()
-
-
-def test_a_target_margin_gives_the_targets_shield_more_clearance_than_the_flying_one():
-    from dataclasses import replace
-
-    from uav_mujoco.agents.factory import ALGORITHM_CLASSES, build_model, make_vec_env
-
-    preset = shield_preset(hyperparameters={"buffer_size": 2000, "shield_target_margin": 0.06})
-    model = build_model(preset, make_vec_env("perm2", preset, 0), 0)
-    assert isinstance(model, ALGORITHM_CLASSES["ddpg"]) and model.shield_limits["margin"] == 0.06
-    assert shield_preset().env_config("perm2").velocity_limits.margin == 0.02  # the flying shield's, unchanged
-    obs = batch_with_wall_at([(1, 0, 0)] * 4)  # from the voxel's centre, along the wall and toward it
-    u = torch.tensor([[0.1, 1.0, 0.0], [0.15, 1.0, 0.0], [0.2, 1.0, 0.0], [0.3, 1.0, 0.0]])
-    wide = shield_gap(obs, u, 1, replace(LIMITS, margin=0.06))
-    narrow = shield_gap(obs, u, 1, LIMITS)
-    # measured: the 0.02 m shield lets 0.15 and 0.2 toward the wall by, the 0.06 m one bends them; 0.3 both
-    assert narrow[:3].tolist() == [0.0, 0.0, 0.0] and wide[0] == 0.0 and (wide[1:3] > 0).all()
-    assert float(wide[3]) == pytest.approx(float(narrow[3])) and float(narrow[3]) > 0
 
 
 @pytest.mark.parametrize(
@@ -107,11 +90,6 @@ def test_a_target_margin_gives_the_targets_shield_more_clearance_than_the_flying
         ({"env": {"observe_offset": False}}, "env.observe_offset = env.observe_velocity = true"),
         ({"map_channels": ["visited"]}, "needs the 'occupancy' map channel"),
         ({"hyperparameters": {"shield_target": -1.0}}, "shield_target=-1.0 is invalid: must be a finite number >= 0"),
-        ({"hyperparameters": {"shield_target_margin": 0.1}}, "shield_target_margin=0.1 is invalid: must be below 0.1"),
-        (
-            {"hyperparameters": {"shield_target": 0.0, "shield_target_margin": 0.05}},
-            "shield_target_margin=0.05 is invalid with shield_target = 0",
-        ),
     ],
 )
 def test_the_shield_target_is_refused_where_the_shield_cannot_be_read(changes, message):

@@ -45,3 +45,11 @@ def test_one_unchanged_sb3_model_learns_from_every_uav():
     model = DQN("MultiInputPolicy", venv, learning_starts=20, buffer_size=500, batch_size=16, seed=0, device="cpu")
     model.learn(80)
     assert model.num_timesteps == 80 and model.replay_buffer.size() == 20  # 20 steps x 4 UAV slots
+    # every UAV's own transitions are in its slot: the first stored observation of each slot is that UAV's
+    # first observation (an arena of the same seed, reset again), and the UAVs' goals differ
+    first = SwarmVecEnv(MultiUavEnv(permutation="perm3", n_uavs=4, algorithm="dqn"), seed=0).reset()
+    stored = model.replay_buffer.observations
+    np.testing.assert_array_equal(stored["goal"][0], first["goal"])
+    np.testing.assert_array_equal(stored["map"][0], first["map"])
+    assert len({tuple(g) for g in first["goal"]}) == 4
+    assert all(np.abs(stored["goal"][:20, i]).sum() > 0 for i in range(4))

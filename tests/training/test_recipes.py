@@ -76,7 +76,7 @@ def test_every_committed_recipe_loads_with_all_its_phases_checked():
     assert dqn.preset(1).map_channels == (*last.map_channels, "movers_previous")
     assert dqn.preset(1).hyperparameters == dqn.preset(0).hyperparameters
     ppo = load_recipe(RECIPES / "ppo.toml")  # the rehearsal PPO continued with a revisit cost beside its living cost
-    assert ppo.start_from == "ppo_rehearsal" and ppo.preset(0).hyperparameters.mask_cost == 0
+    assert ppo.start_from == "ppo_rehearsal"
     assert ppo.preset(0).reward_scales == {"time": -0.02, "revisit": -0.3}
     assert len(ppo.phases) == 5 and ppo.preset(1) == ppo.preset(0)  # two phases of the same settings
     third = ppo.preset(2)  # then one that only adds the proximity cost

@@ -37,14 +37,10 @@ class PPOHyperparameters:
     n_epochs: int
     gamma: float
     ent_coef: float
-    mask_cost: float = 0.0
-    """Not in Table II: the loss's cost per unit of probability the policy gives the moves the shield
-    masks (``mask_cost.py``); 0: off."""
 
     def __post_init__(self) -> None:
         _check_numbers(self, "hyperparameters")
         _at_least(self, "hyperparameters", ("n_steps", "batch_size", "n_epochs"), 1)
-        _non_negative(self, "hyperparameters", ("mask_cost",))
 
 
 @dataclass(frozen=True)
@@ -67,14 +63,11 @@ class DQNHyperparameters:
     gradient_steps_continued: int = 0
     mask_margin: float = 0.0
     """Not in Table II: reward units by which the TD loss's added term holds the moves the shield masks
-    below the best allowed move (``mask_margin.py``); 0: off."""
-    n_step_returns: int = 1
-    """Not in Table II: rewards summed into each replayed transition before it bootstraps (``nstep_replay.py``,
-    SB3's off-policy ``n_steps`` for dict observations); 1: one-step TD targets."""
+    below the best allowed move (``terms/mask_margin.py``); 0: off."""
 
     def __post_init__(self) -> None:
         _check_numbers(self, "hyperparameters")
-        counts = ("batch_size", "buffer_size", "target_update_interval", "train_freq", "n_step_returns")
+        counts = ("batch_size", "buffer_size", "target_update_interval", "train_freq")
         _at_least(self, "hyperparameters", counts, 1)
         _check_continued(self)
         _non_negative(self, "hyperparameters", ("mask_margin",))
@@ -82,7 +75,7 @@ class DQNHyperparameters:
 
 @dataclass(frozen=True)
 class DDPGHyperparameters:
-    """Table II's DDPG settings (``factory.DDPGTwoRates`` arguments; the actor's and the critic's learning
+    """Table II's DDPG settings (``algorithms.NavDDPG`` arguments; the actor's and the critic's learning
     rates apart), with TD3's options off by default and two extensions not in the paper."""
 
     learning_rate: float
@@ -101,24 +94,12 @@ class DDPGHyperparameters:
     target_policy_noise: float = 0.0
     target_noise_clip: float = 0.0
     occupancy_penalty: float = 0.0
-    """Actor-loss cost of moves aimed at occupied voxels (``occupancy_penalty.py``; waypoints, voxel origin)."""
-    occupancy_sphere: float = 0.0
-    """Continuous commands: the radius in m of the sphere whose contact with mapped voxels along the
-    command's step the penalty costs (``occupancy_penalty.sphere_contact``); 0: the end point's share."""
-    occupancy_servo: int = 0
-    """Continuous commands, 1: the end point the penalty reads is where the velocity servo flies the UAV
-    from its observed velocity (``occupancy_penalty.servo_end``); 0: offset + reach * u."""
+    """Actor-loss cost of moves aimed at occupied voxels (``terms/occupancy_penalty.py``); 0: off."""
     shield_target: float = 0.0
     """Continuous commands: actor-loss cost per squared action unit of the gap between the actor's command
-    and the command the velocity shield would fly in its place (``shield_target.py``); 0: off."""
-    shield_target_margin: float = 0.0
-    """With ``shield_target``: the clearance in m beyond the UAV's radius that the target's shield keeps
-    (``VelocityLimits.margin``); 0: the flying shield's own margin (0.02 m)."""
-    n_step_returns: int = 1
-    """Not in Table II: rewards summed into each replayed transition before it bootstraps (``nstep_replay.py``,
-    SB3's off-policy ``n_steps`` for dict observations); 1: one-step TD targets."""
+    and the command the velocity shield would fly in its place (``terms/shield_target.py``); 0: off."""
     prioritised_replay: float = 0.0
-    """Not in Table II: the exponent alpha of proportional prioritised replay (``prioritised_replay.py``),
+    """Not in Table II: the exponent alpha of proportional prioritised replay (``terms/prioritised_replay.py``),
     transitions drawn in proportion to |TD error| ** alpha; 0: uniform replay."""
     prioritised_replay_beta: float = 0.4
     """With ``prioritised_replay``: the exponent of the importance weights (1: the sampling bias undone)."""
@@ -126,13 +107,10 @@ class DDPGHyperparameters:
     def __post_init__(self) -> None:
         _check_numbers(self, "hyperparameters")
         _in_unit_interval(self, "hyperparameters", ("prioritised_replay", "prioritised_replay_beta"))
-        counts = ("batch_size", "buffer_size", "train_freq", "policy_delay", "n_step_returns")
+        counts = ("batch_size", "buffer_size", "train_freq", "policy_delay")
         _at_least(self, "hyperparameters", counts, 1)
         _check_continued(self)
-        names: tuple[str, ...] = ("target_policy_noise", "target_noise_clip", "occupancy_penalty", "occupancy_sphere")
-        names += ("weight_decay", "shield_target", "shield_target_margin")
-        if self.occupancy_servo not in (0, 1):
-            raise ConfigError(f"hyperparameters.occupancy_servo={self.occupancy_servo!r} is invalid: must be 0 or 1")
+        names = ("target_policy_noise", "target_noise_clip", "occupancy_penalty", "weight_decay", "shield_target")
         _non_negative(self, "hyperparameters", names)
 
 
@@ -175,13 +153,11 @@ class PolicyNetwork:
     """0 drops the second conv layer's zero padding (5 -> 2 per side, a cheaper update)."""
     n_critics: int = 1
     """DDPG's single critic (2: TD3's clipped double-Q target)."""
-    share_extractor: bool = False
-    """DDPG: one extractor for actor and critic, trained by the critic (DrQ-v2)."""
 
     KEYS: ClassVar[dict[str, tuple[str, ...]]] = {
         "ppo": ("net_arch", "conv2_padding"),
         "dqn": ("net_arch", "conv2_padding"),
-        "ddpg": ("net_arch", "conv2_padding", "n_critics", "share_extractor"),
+        "ddpg": ("net_arch", "conv2_padding", "n_critics"),
     }
     """The keys each algorithm's ``[policy]`` table takes."""
 
@@ -198,5 +174,3 @@ class PolicyNetwork:
             )
         if isinstance(self.n_critics, bool) or not isinstance(self.n_critics, int) or not 1 <= self.n_critics <= 4:
             raise ConfigError(f"policy.n_critics={self.n_critics!r} is invalid: must be an integer from 1 to 4")
-        if not isinstance(self.share_extractor, bool):
-            raise ConfigError(f"policy.share_extractor={self.share_extractor!r} is invalid: must be true or false")

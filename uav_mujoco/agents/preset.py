@@ -35,7 +35,7 @@ from uav_mujoco.agents.hyperparameters import (
     PolicyNetwork,
     PPOHyperparameters,
 )
-from uav_mujoco.agents.loss_term_checks import check_loss_terms
+from uav_mujoco.agents.terms import check_options, drop_removed
 from uav_mujoco.env.actions import ALGORITHMS, check_action_mode, check_algorithm, paper_action_mode
 from uav_mujoco.env.config import EnvConfig, permutation_config
 from uav_mujoco.env.rewards import TABLE_I_REWARDS, RewardConfig
@@ -110,7 +110,7 @@ class AgentPreset:
             raise ConfigError(f"ou_sigma={self.ou_sigma!r} is invalid: must be a finite number > 0")
         self.reward_config()  # the reward's own checks: known scales, finite values
         self._check_env()
-        check_loss_terms(self)
+        check_options(self)
 
     # -- construction ---------------------------------------------------------------------------------
     @classmethod
@@ -144,8 +144,9 @@ class AgentPreset:
             if not isinstance(raw.get(table, {}), dict):
                 raise ConfigError(f"{where} key {table!r} must be a table")
         hyper_class = HYPERPARAMETERS[algorithm]
-        hyper = _typed(hyper_class, raw.get("hyperparameters", {}), f"{where} hyperparameters")
-        policy_raw = raw.get("policy", {})
+        hyper_raw = drop_removed("hyperparameters", raw.get("hyperparameters", {}), where)
+        hyper = _typed(hyper_class, hyper_raw, f"{where} hyperparameters")
+        policy_raw = drop_removed("policy", raw.get("policy", {}), where)
         allowed = PolicyNetwork.KEYS[algorithm]
         bad = sorted(set(policy_raw) - set(allowed))
         if bad:
@@ -181,6 +182,7 @@ class AgentPreset:
         """A copy with ``changes`` (nested tables, the preset files' layout) applied; unknown keys raise."""
         if not changes:
             return self
+        changes = {k: drop_removed(k, v, where) if isinstance(v, dict) else v for k, v in changes.items()}
         return AgentPreset.from_dict(merge_tables(self.to_dict(), changes, where), where)
 
     # -- the env ----------------------------------------------------------------------------------------
@@ -241,12 +243,6 @@ class AgentPreset:
         """Continuous mode: voxels per axis that an action component of 1 moves the UAV in one step."""
         config = self.env_config("perm1")
         return config.action_reach / config.scene.voxel_size
-
-    @property
-    def occupancy_sphere_voxels(self) -> float:
-        """``hyperparameters.occupancy_sphere`` in voxels (0 where the preset has none)."""
-        sphere = getattr(self.hyperparameters, "occupancy_sphere", 0.0)
-        return sphere / self.env_config("perm1").scene.voxel_size
 
 
 def _typed(cls: type, raw: dict[str, Any], where: str) -> Any:

@@ -36,6 +36,7 @@ from uav_mujoco.agents.factory import (
 )
 from uav_mujoco.agents.loading import model_record, resolve_model_path, restore_statistics, save_model
 from uav_mujoco.agents.seeds import STAGE_SEED_STRIDE
+from uav_mujoco.agents.terms import terms_of
 from uav_mujoco.agents.widen import load_widened
 from uav_mujoco.atomic import write_bytes_atomic
 from uav_mujoco.errors import ConfigError
@@ -150,7 +151,8 @@ class AlgorithmRun:
         if rebase:
             model = load_to_continue(self.preset, path, venv, self.config.seed)
         else:
-            model = ALGORITHM_CLASSES[self.algorithm].load(path, env=venv, device="cpu")
+            # a model of this run: the zip holds no terms (agents/terms), the run's preset gives them
+            model = ALGORITHM_CLASSES[self.algorithm].load(path, env=venv, device="cpu", terms=terms_of(self.preset))
         restore_statistics(path, venv)
         return model
 

@@ -12,7 +12,7 @@ This term states the rule as a large-margin loss, as DQfD does for demonstrated 
 observation with a masked move pays ``relu(max_masked Q(s) - max_allowed Q(s) + margin)``, the best
 allowed move's value held fixed (no gradient). It is 0 once the best masked move is ``margin`` reward units
 below the best allowed one, so the allowed moves' values are left to the TD loss and the greedy move is
-the one the masked arg-max would take. ``DQNMaskMargin`` adds its batch mean to SB3's Huber TD loss.
+the one the masked arg-max would take. Its batch mean is added to the Huber TD loss (``q_loss``).
 
 Only the best masked move of each observation is pushed: a first form summed the hinge over every masked
 move (up to 19 beside a wall, each with the TD loss's gradient weight) with a margin of 2 and, continued
@@ -23,16 +23,19 @@ between its two best moves, so a margin of a few tenths already decides the arg-
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch as th
 import torch.nn.functional as F
-from stable_baselines3 import DQN
 
-from uav_mujoco.agents.collision_replay import occupied_neighbours
+from uav_mujoco.agents.terms.base import TrainingTerm, hyperparameter, require_known_voxels
+from uav_mujoco.agents.terms.collision_replay import occupied_neighbours
 from uav_mujoco.env.actions import DIRECTIONS, HOVER, direction_index
 from uav_mujoco.env.shield import MOVE_BOXES
+
+if TYPE_CHECKING:
+    from uav_mujoco.agents.preset import AgentPreset
 
 
 def _box_matrix() -> th.Tensor:
@@ -65,39 +68,28 @@ def margin_loss(q_values: th.Tensor, masked: th.Tensor, margin: float) -> th.Ten
     return th.where(masked.any(dim=1), excess, th.zeros_like(excess)).mean()
 
 
-class DQNMaskMargin(DQN):
-    """SB3's DQN with the mask-margin term added to its TD loss where ``mask_margin`` > 0 (reward units;
-    ``occupancy_channel``: the map channel the mask is read from). With 0 it trains as SB3's DQN."""
+FIELDS = ("mask_margin",)
+"""Its setting: ``hyperparameters.mask_margin`` (DQN; 0: off)."""
 
-    def __init__(self, *args: Any, mask_margin: float = 0.0, occupancy_channel: int = 0, **kwargs: Any):
-        self.mask_margin = float(mask_margin)
-        self.occupancy_channel = int(occupancy_channel)
-        super().__init__(*args, **kwargs)
 
-    def train(self, gradient_steps: int, batch_size: int = 100) -> None:
-        if self.mask_margin <= 0.0:
-            super().train(gradient_steps, batch_size)
-            return
-        self.policy.set_training_mode(True)
-        self._update_learning_rate(self.policy.optimizer)
-        td_losses, margin_losses = [], []
-        for _ in range(gradient_steps):
-            batch = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
-            discount = batch.discounts if batch.discounts is not None else self.gamma
-            with th.no_grad():
-                best_next = self.q_net_target(batch.next_observations).amax(dim=1, keepdim=True)
-                target = batch.rewards + (1 - batch.dones) * discount * best_next
-            q_values = self.q_net(batch.observations)
-            td = F.smooth_l1_loss(th.gather(q_values, 1, batch.actions.long()), target)
-            masked = masked_moves(batch.observations["map"], self.occupancy_channel)  # type: ignore[index]
-            margin = margin_loss(q_values, masked, self.mask_margin)
-            td_losses.append(td.item())
-            margin_losses.append(margin.item())
-            self.policy.optimizer.zero_grad()
-            (td + margin).backward()
-            th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
-            self.policy.optimizer.step()
-        self._n_updates += gradient_steps
-        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        self.logger.record("train/loss", float(np.mean(td_losses)))
-        self.logger.record("train/mask_margin_loss", float(np.mean(margin_losses)))
+class MaskMargin(TrainingTerm):
+    """The margin loss on each replayed batch, the mask read from map channel ``channel``."""
+
+    name = "mask_margin"
+
+    def __init__(self, margin: float, channel: int):
+        self.margin, self.channel = float(margin), int(channel)
+
+    def q_loss(self, model: Any, q_values: th.Tensor, batch: Any) -> th.Tensor:
+        return margin_loss(q_values, masked_moves(batch.observations["map"], self.channel), self.margin)
+
+
+def check(preset: AgentPreset) -> None:
+    value = hyperparameter(preset, "mask_margin")
+    if value > 0.0:
+        require_known_voxels(preset, f"hyperparameters.mask_margin={value}", discrete=True)
+
+
+def term(preset: AgentPreset) -> MaskMargin | None:
+    value = hyperparameter(preset, "mask_margin")
+    return MaskMargin(value, preset.occupancy_channel) if value > 0.0 else None
