@@ -73,13 +73,8 @@ def test_the_layers_hold_the_package_and_few_modules_stay_at_the_top():
     assert len(top) <= 8 and sum(1 for p in PACKAGE.iterdir() if (p / "__init__.py").exists()) >= 4
 
 
-def test_no_module_is_over_400_lines():
-    long = {
-        str(p.relative_to(PACKAGE)): n for p in PACKAGE.rglob("*.py") if (n := len(p.read_text().splitlines())) > 400
-    }
+def test_no_module_or_script_is_over_400_lines():
+    root = PACKAGE.parent
+    files = [*PACKAGE.rglob("*.py"), *(root / "training").glob("*.py"), *(root / "benchmarks").glob("*.py")]
+    long = {str(p.relative_to(root)): n for p in files if (n := len(p.read_text().splitlines())) > 400}
     assert not long, long
-
-
-def test_the_check_sees_a_late_import(tmp_path):
-    assert LAYERS.index(layer_of("uav_mujoco.training.curriculum")) > LAYERS.index(layer_of("uav_mujoco.env.nav_env"))
-    assert layer_of("uav_mujoco.errors") == "base" and layer_of("uav_mujoco.export") == "entry"

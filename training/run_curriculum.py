@@ -19,9 +19,7 @@ folder and exports RUN/policy/ with its policy.json.
 from __future__ import annotations
 
 import argparse
-import datetime as dt
 import json
-import os
 import shlex
 import sys
 import tomllib
@@ -266,62 +264,20 @@ def resume_config(args: argparse.Namespace, argv: list[str], p: argparse.Argumen
     return stored, run_dir
 
 
-def run_is_complete(config, run_dir: Path) -> bool:
-    for algorithm in config.algorithms:
-        state = run_dir / algorithm / "state.json"
-        if not state.exists():
-            return False
-        try:
-            done = set(json.loads(state.read_text()).get("done", []))
-        except json.JSONDecodeError:
-            return False
-        if not set(range(config.start_stage - 1, len(config.stages))) <= done:
-            return False
-    return True
+def set_threads(value: int | str) -> None:
+    from uav_mujoco.training.threads import use_threads
+
+    print(use_threads(value), flush=True)
 
 
 def new_run_dir(requested: Path | None, p: argparse.ArgumentParser) -> Path:
-    """Create the run folder exclusively: runs/<time>[-<n>] by default; a given --run-dir must be new or empty."""
-    if requested is not None:
-        try:
-            requested.mkdir(parents=True, exist_ok=False)
-        except FileExistsError:
-            if any(requested.iterdir()):
-                p.error(
-                    f"--run-dir {requested} exists and is not empty: continue it with --resume {requested} "
-                    f"or choose a new folder"
-                )
-        return requested
-    base = Path("runs") / dt.datetime.now().strftime("%Y%m%d-%H%M%S")
-    base.parent.mkdir(parents=True, exist_ok=True)
-    for n in range(1000):
-        candidate = base if n == 0 else base.with_name(f"{base.name}-{n}")
-        try:
-            candidate.mkdir()  # atomic: two trainers never get the same folder
-            return candidate
-        except FileExistsError:
-            continue
-    p.error(f"could not create a new run folder beside {base}")
+    from uav_mujoco.training.run_folder import new_run_dir as make
+    from uav_mujoco.training.run_state import RunFolderError
 
-
-RECIPE_FILE = "recipe.toml"
-"""What marks a recipe run folder (``uav_mujoco.training.recipe_run.RECIPE_FILE``)."""
-
-
-def set_threads(value: int | str) -> None:
-    """Torch's thread count for the whole run: fixed, or the load-following governor for 'auto'."""
-    import torch
-
-    from uav_mujoco.training import threads as torch_threads
-
-    count = parse_threads(str(value))
-    if count is None:  # a team of 2 threads waits on a preempted one next to any busy process: 1 then
-        governor = torch_threads.ThreadGovernor(min(2, os.cpu_count() or 1))
-        torch_threads.install(governor)
-        print(f"torch threads: auto, {governor.threads} (other processes' load {governor.others:.2f})", flush=True)
-    else:
-        torch.set_num_threads(count)
-        print(f"torch threads: {count}", flush=True)
+    try:
+        return make(requested)
+    except RunFolderError as error:
+        p.error(str(error))
 
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -341,6 +297,7 @@ def recipe_main(args: argparse.Namespace, argv: list[str], p: argparse.ArgumentP
     from uav_mujoco.errors import ConfigError
     from uav_mujoco.training.recipe import load_recipe, parse_recipe
     from uav_mujoco.training.recipe_run import run_recipe
+    from uav_mujoco.training.run_folder import RECIPE_FILE
     from uav_mujoco.training.run_state import RunFolderError
 
     others = [f for f in given_flags(argv) if f not in RECIPE_FLAGS]
@@ -386,7 +343,9 @@ def main(argv: list[str] | None = None) -> int:
     p = parser()
     args = p.parse_args(argv)  # before the heavy imports: --help stays fast
     tune_malloc()  # before torch is imported
-    if args.recipe is not None or (args.resume is not None and (args.resume / RECIPE_FILE).exists()):
+    from uav_mujoco.training.run_folder import is_recipe_run, run_is_complete
+
+    if args.recipe is not None or (args.resume is not None and is_recipe_run(args.resume)):
         return recipe_main(args, argv, p)
     if args.cap_steps is not None:
         p.error("--cap-steps goes with --recipe only")

@@ -28,9 +28,9 @@ from uav_mujoco.atomic import write_bytes_atomic
 from uav_mujoco.training.curriculum import run_curriculum
 from uav_mujoco.training.recipe import Recipe
 from uav_mujoco.training.run_config import RunConfig
+from uav_mujoco.training.run_folder import RECIPE_FILE
 from uav_mujoco.training.run_state import RunFolderError, load_rows
 
-RECIPE_FILE = "recipe.toml"
 POLICY_FOLDER = "policy"
 PACKAGES = ("mujoco", "gymnasium", "stable-baselines3", "torch", "numpy")
 
@@ -43,10 +43,6 @@ def final_model(run_dir: Path, recipe: Recipe, k: int) -> Path:
     """The final model of phase ``k``'s last stage."""
     stages = recipe.phases[k].stages
     return phase_dir(run_dir, recipe, k) / recipe.algorithm / f"stage{len(stages)}_{stages[-1]}" / "final_model.zip"
-
-
-def is_recipe_run(run_dir: Path) -> bool:
-    return (Path(run_dir) / RECIPE_FILE).exists()
 
 
 def run_recipe(recipe: Recipe, text: str, run_dir: str | Path, source: str, progress_bar: bool = True) -> Path:

@@ -126,3 +126,17 @@ def parse_threads(value: str) -> int | None:
     if n < 1:
         raise ValueError(f"--torch-threads={value} is invalid: must be 'auto' or an integer >= 1")
     return n
+
+
+def use_threads(value: int | str) -> str:
+    """Torch's thread count for the whole run: fixed, or the load-following governor for 'auto'; returns
+    the line that says which."""
+    import torch
+
+    count = parse_threads(str(value))
+    if count is None:  # a team of 2 threads waits on a preempted one next to any busy process: 1 then
+        governor = ThreadGovernor(min(2, os.cpu_count() or 1))
+        install(governor)
+        return f"torch threads: auto, {governor.threads} (other processes' load {governor.others:.2f})"
+    torch.set_num_threads(count)
+    return f"torch threads: {count}"
