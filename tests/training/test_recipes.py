@@ -197,10 +197,10 @@ def test_the_multi_uav_recipe_runs_shortened_from_the_committed_dqn_with_per_uav
     meta = json.loads((run / "policy" / "policy.json").read_text())
     assert meta["recipe"] == "training/recipes/multi.toml" and meta["algorithm"] == "dqn"
     start = meta["start_from"]
-    assert start["policy"] == "dqn_rehearsal" and start["recipe"] == "training/recipes/dqn_rehearsal.toml"
+    assert start["policy"] == "dqn" and start["recipe"] == "training/recipes/dqn.toml"
     # read when the run began, so that a starting policy renamed or replaced mid-run does not change it
     assert json.loads((run / "recipe.json").read_text())["start_from"] == start
-    committed = json.loads((ROOT / "results" / "policies" / "dqn_rehearsal" / "policy.json").read_text())
+    committed = json.loads((ROOT / "results" / "policies" / "dqn" / "policy.json").read_text())
     assert meta["timesteps"] > committed["timesteps"]  # it continued the committed model's steps
     assert not [s for s in _strings(meta) if s.startswith("/") or "tmp" in s.split("/")], "machine paths"
     rows = load_rows(run / "phase1_swarm" / "dqn" / "eval.csv")
