@@ -199,6 +199,7 @@ def policies(args):
     out = []
     for source in args.model:
         trained = load_policy(source)  # once per policy, not per permutation
+        MODEL_FILES[trained.name] = trained.loaded.path
 
         def factory(permutation, trained=trained):
             return trained.make_env(permutation), trained.predict, None
@@ -225,14 +226,21 @@ def policies(args):
     return out
 
 
+MODEL_FILES: dict[str, Path] = {}
+"""The model file each row name read (baselines read none): the rows' ``model_sha256``."""
+
+
 def result_row(name: str, permutation: str, split: str, figures: dict, trials: int, extra: dict | None = None) -> dict:
     """One output row: the policy, scene and split, its figures, the success rate's 95 % Wilson interval
-    over ``trials`` (episodes, or UAV-episodes), then ``extra`` columns."""
+    over ``trials`` (episodes, or UAV-episodes), then ``extra`` columns, then the provenance columns (the
+    sha256 of the model file it read, the commit, the package versions)."""
     from uav_mujoco.agents.evaluation import wilson_interval
+    from uav_mujoco.training.provenance import row_provenance
 
     low, high = wilson_interval(round(figures["success_rate"] * trials), trials)
     row = {"policy": name, "permutation": permutation, "split": split, **figures}
-    return {**row, "success_ci95_low": low, "success_ci95_high": high, **(extra or {})}
+    row = {**row, "success_ci95_low": low, "success_ci95_high": high, **(extra or {})}
+    return {**row, **row_provenance(MODEL_FILES.get(name.removesuffix("+shield")))}
 
 
 def swarm_rows(args) -> list[dict]:
@@ -247,6 +255,7 @@ def swarm_rows(args) -> list[dict]:
     fliers = []
     for source in args.model:
         trained = load_policy(source)
+        MODEL_FILES[trained.name] = trained.loaded.path
         fliers.append((trained.name, lambda perm, n, t=trained: (t.make_swarm(perm, n), shared_policy(t.predict))))
     for name in args.baselines:
 

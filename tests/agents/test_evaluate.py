@@ -108,6 +108,14 @@ def test_models_load_with_and_without_vecnormalize(tmp_path, algorithm, capsys):
     rows = json.loads(out.with_suffix(".json").read_text())["rows"]
     assert [r["policy"] for r in rows] == ["policy", "greedy"] and rows[1]["success_rate"] == 1.0
     assert out.with_suffix(".csv").read_text().startswith("policy,permutation,")
+    # each row ends with its provenance: the model file it read (by its sha256; none for a baseline)
+    import hashlib
+    from importlib import metadata
+
+    assert rows[0]["model_sha256"] == hashlib.sha256((folder / "model.zip").read_bytes()).hexdigest()
+    assert rows[1]["model_sha256"] == "" and len(rows[0]["commit"].removesuffix("+dirty")) == 40
+    assert f"mujoco={metadata.version('mujoco')}" in rows[0]["packages"].split(";")
+    assert list(rows[0])[-3:] == ["model_sha256", "commit", "packages"]
     obs, _ = make_env("perm1").reset(seed=0)
     action, _ = loaded.model.predict({k: v[None] for k, v in obs.items()}, deterministic=True)
     assert np.asarray(action).shape[0] == 1

@@ -299,9 +299,9 @@ def test_the_main_job_is_argparses_defaults_and_a_seed_changes_only_the_seed():
     seeded = script.build_config(p.parse_args(["--seed", "1"]), p)
     differ = {k for k, v in asdict(main).items() if asdict(seeded)[k] != v}
     assert differ == {"seed"}
-    from uav_mujoco.training.recipe_run import RECIPE_FILE
-
-    assert script.RECIPE_FILE == RECIPE_FILE  # the CLI spots a recipe run without importing torch
+    # what marks a recipe run is declared once (uav_mujoco.training.run_folder), the CLI reads it from there
+    sources = [*ROOT.joinpath("uav_mujoco").rglob("*.py"), *ROOT.joinpath("training").glob("*.py")]
+    assert [p.name for p in sources if "RECIPE_FILE = " in p.read_text()] == ["run_folder.py"]
     help_text = " ".join(p.format_help().split())
     assert "(default: perm1,perm2)" in help_text and "(default: ppo=60000,dqn=12000,ddpg=12000)" in help_text
 

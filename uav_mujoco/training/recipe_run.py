@@ -17,22 +17,19 @@ from). It holds no machine path.
 from __future__ import annotations
 
 import json
-import platform
-import subprocess
-from importlib import metadata
 from pathlib import Path
 
 from uav_mujoco.agents.loading import export_policy
 from uav_mujoco.agents.pretrained import POLICIES_DIR
 from uav_mujoco.atomic import write_bytes_atomic
 from uav_mujoco.training.curriculum import run_curriculum
+from uav_mujoco.training.provenance import cpu_model, git_state, package_versions
 from uav_mujoco.training.recipe import Recipe
 from uav_mujoco.training.run_config import RunConfig
 from uav_mujoco.training.run_folder import RECIPE_FILE
 from uav_mujoco.training.run_state import RunFolderError, load_rows
 
 POLICY_FOLDER = "policy"
-PACKAGES = ("mujoco", "gymnasium", "stable-baselines3", "torch", "numpy")
 
 
 def phase_dir(run_dir: Path, recipe: Recipe, k: int) -> Path:
@@ -116,6 +113,7 @@ def policy_record(recipe: Recipe, run_dir: Path, source: str) -> dict:
         **({"start_from": _started_from(recipe.start_from, run_dir)} if recipe.start_from else {}),
         **git_state(),
         "packages": package_versions(),
+        "cpu": cpu_model(),
         "seed": recipe.seed,
         "torch_threads": recipe.torch_threads,
         "timesteps": steps,
@@ -136,29 +134,3 @@ def _start_record(name: str) -> dict:
     """What a recipe's starting policy was: its name and what its own policy.json says made it."""
     meta = json.loads((POLICIES_DIR / name / "policy.json").read_text())
     return {"policy": name, **{k: meta[k] for k in ("recipe", "recipe_sha256", "git_commit") if k in meta}}
-
-
-def package_versions() -> dict[str, str]:
-    out = {"python": platform.python_version()}
-    for name in PACKAGES:
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = "absent"
-    return out
-
-
-def git_state() -> dict:
-    """The commit of the checkout the package runs from, and whether tracked files differ from it."""
-    root = Path(__file__).resolve().parents[2]
-
-    def git(*args: str) -> str | None:
-        try:
-            done = subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True, timeout=10)
-        except (OSError, subprocess.TimeoutExpired):
-            return None
-        return done.stdout.strip() if done.returncode == 0 else None
-
-    commit = git("rev-parse", "HEAD")
-    dirty = git("status", "--porcelain", "--untracked-files=no")
-    return {"git_commit": commit, "git_dirty": bool(dirty) if commit else None}
