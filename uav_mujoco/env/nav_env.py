@@ -7,24 +7,19 @@ from __future__ import annotations
 from typing import Any, Callable
 
 import gymnasium as gym
-import mujoco
 import numpy as np
 
 from uav_mujoco.env.actions import ActionMode, action_space
+from uav_mujoco.env.arena import Arena
 from uav_mujoco.env.config import PERMUTATIONS, EnvConfig, algorithm_argument, constructor_config, permutation_config
 from uav_mujoco.env.mixture import MixedPermutationEnv, is_mixture, mixture_parts
 from uav_mujoco.env.observation import observation_space
-from uav_mujoco.env.physics import UavPhysics
 from uav_mujoco.env.sensor import VoxelSensor
 from uav_mujoco.env.shield import safe_moves
 from uav_mujoco.env.spawn import Episode
-from uav_mujoco.env.task import NavTask
-from uav_mujoco.gl import ModelRenderer
-from uav_mujoco.scene.build import Scene, build_scene
-from uav_mujoco.scene.reuse import ReusedModel
 
 
-class UavNavEnv(gym.Env):
+class UavNavEnv(Arena, gym.Env):
     """Fly a velocity-controlled quadrotor to a 3D goal, seeing a local voxel map and the goal vector.
 
     ``UavNavEnv(config)``, or ``UavNavEnv(permutation="perm3", algorithm="dqn")`` with any EnvConfig field
@@ -51,11 +46,7 @@ class UavNavEnv(gym.Env):
         self.metadata = {**self.metadata, "render_fps": 1.0 / config.period}
         self.action_space = action_space(config.action_mode)
         self.observation_space = observation_space(config)
-        self.physics: UavPhysics = None  # type: ignore[assignment]
-        """Model, data, body and substep loop of the current layout's model (None until the first reset)."""
-        self.task = NavTask(config, n_uavs=1)
-        self._viewer = ModelRenderer(config.render_height, config.render_width, config.render_camera)
-        self._reused = ReusedModel(config.scene) if config.reuse_model else None
+        self._init_arena(config, n_uavs=1)
         self._ended = False
         self.on_substep: Callable[[], None] | None = None
         """Called after every physics substep inside ``step`` (a renderer grabbing smooth frames); not copied."""
@@ -63,13 +54,7 @@ class UavNavEnv(gym.Env):
     # -- episode -------------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        # An empty arena without movers has one layout only: it is built once, from a generator of its
-        # own, so that the episode a seed gives does not depend on the env's history.
-        fixed = self._layout_is_fixed()
-        if self.scene is None or not fixed:
-            rng = np.random.default_rng(0) if fixed else self.np_random
-            self._use_scene(build_scene(self.config.scene, rng, reuse=self._reused))
-        scene, task = self.scene, self.task
+        scene, task = self._next_layout(self.np_random), self.task
         movers_start = scene.movers.reset()
         episode = task.draw_episodes(scene, self.np_random, movers_start)[0]
         self.physics.reset([episode.start], [episode.goal], movers_start)
@@ -77,27 +62,7 @@ class UavNavEnv(gym.Env):
         self._ended = False
         return task.first(self.physics, 0)
 
-    def _use_scene(self, scene: Scene) -> None:
-        new_model = self.physics is None or self.physics.model is not scene.model
-        if new_model:
-            self.physics = UavPhysics(scene, self.config.substeps)
-        else:
-            self.physics.use_scene(scene)
-        self.task.use_scene(scene, new_model)
-
-    def _layout_is_fixed(self) -> bool:
-        return self.config.scene.kind == "empty" and self.config.scene.n_movers == 0
-
     # -- the parts, by the names the env has always had ----------------------------------------------
-    @property
-    def scene(self) -> Scene:
-        """The arena of the current episode (None before the first reset)."""
-        return self.physics.scene if self.physics is not None else None
-
-    @property
-    def data(self) -> mujoco.MjData:
-        return self.physics.data if self.physics is not None else None
-
     @property
     def sensor(self) -> VoxelSensor:
         """The UAV's map sensor."""
@@ -160,11 +125,6 @@ class UavNavEnv(gym.Env):
         return safe_moves(self.occupancy_window())
 
     # -- rendering -----------------------------------------------------------------------------------
-    def render(self):
-        if self.render_mode != "rgb_array" or self.physics is None:
-            return None
-        return self._viewer.render(self.physics.model, self.physics.data)
-
     def close(self) -> None:
         self._viewer.close()
         super().close()

@@ -21,21 +21,17 @@ from dataclasses import replace
 from typing import Any, Callable
 
 import gymnasium as gym
-import mujoco
 import numpy as np
 from pettingzoo import ParallelEnv
 
 from uav_mujoco.env.actions import action_space
+from uav_mujoco.env.arena import Arena
 from uav_mujoco.env.config import EnvConfig, constructor_config
 from uav_mujoco.env.observation import observation_space
-from uav_mujoco.env.physics import Crash, UavPhysics
+from uav_mujoco.env.physics import Crash
 from uav_mujoco.env.shield import safe_moves
 from uav_mujoco.env.spawn import Episode
-from uav_mujoco.env.task import NavTask
-from uav_mujoco.gl import ModelRenderer
-from uav_mujoco.scene.build import Scene, build_scene
 from uav_mujoco.scene.fleet import parking_position
-from uav_mujoco.scene.reuse import ReusedModel
 
 __all__ = ["Crash", "MultiUavEnv", "agent_name", "stack_observations"]
 
@@ -50,7 +46,7 @@ def agent_name(index: int) -> str:
     return f"uav_{index}"
 
 
-class MultiUavEnv(ParallelEnv):
+class MultiUavEnv(Arena, ParallelEnv):
     """N learning UAVs in one Table III permutation (or the complex scene), PettingZoo's Parallel API.
 
     ``MultiUavEnv(config, n_uavs=4)`` or ``MultiUavEnv(permutation="perm6", n_uavs=4, algorithm="dqn")`` with
@@ -87,11 +83,7 @@ class MultiUavEnv(ParallelEnv):
         self._index = {name: i for i, name in enumerate(self.possible_agents)}
         self._observation_space = observation_space(config)
         self._action_space = action_space(config.action_mode)
-        self.physics: UavPhysics = None  # type: ignore[assignment]
-        """Model, data, bodies and substep loop of the current layout's model (None until the first reset)."""
-        self.task = NavTask(config, self.n_uavs)
-        self._reused = ReusedModel(config.scene) if config.reuse_model else None
-        self._viewer = ModelRenderer(config.render_height, config.render_width, config.render_camera)
+        self._init_arena(config, self.n_uavs)
         self._np_random: np.random.Generator | None = None
         self.crashes: dict[str, Crash] = {}
         """Each UAV that crashed in the last step: where it was and what it touched when it hit (it is
@@ -110,11 +102,8 @@ class MultiUavEnv(ParallelEnv):
     def reset(self, seed: int | None = None, options: dict | None = None):
         if seed is not None or self._np_random is None:
             self._np_random, _ = gym.utils.seeding.np_random(seed)
-        rng, cfg, task = self._np_random, self.config, self.task
-        fixed = cfg.scene.kind == "empty" and cfg.scene.n_movers == 0
-        if self.physics is None or not fixed:  # the single-UAV env's rule: an empty arena is built once
-            self._use_scene(build_scene(cfg.scene, np.random.default_rng(0) if fixed else rng, reuse=self._reused))
-        scene = self.scene
+        rng, task = self._np_random, self.task
+        scene = self._next_layout(rng)
         movers_start = scene.movers.reset()
         episodes = task.draw_episodes(scene, rng, movers_start)
         self.physics.reset([e.start for e in episodes], [e.goal for e in episodes], movers_start)
@@ -131,24 +120,7 @@ class MultiUavEnv(ParallelEnv):
             observations[name], infos[name] = task.first(self.physics, i)
         return observations, infos
 
-    def _use_scene(self, scene: Scene) -> None:
-        new_model = self.physics is None or self.physics.model is not scene.model
-        if new_model:
-            self.physics = UavPhysics(scene, self.config.substeps)
-        else:
-            self.physics.use_scene(scene)
-        self.task.use_scene(scene, new_model)
-
     # -- the parts, by the names the env has always had ----------------------------------------------
-    @property
-    def scene(self) -> Scene:
-        """The arena of the current episode (None before the first reset)."""
-        return self.physics.scene if self.physics is not None else None
-
-    @property
-    def data(self) -> mujoco.MjData:
-        return self.physics.data if self.physics is not None else None
-
     @property
     def sensors(self):
         """Each UAV's map sensor."""
@@ -243,10 +215,5 @@ class MultiUavEnv(ParallelEnv):
         return safe_moves(self.occupancy_window(agent))
 
     # -- rendering -----------------------------------------------------------------------------------
-    def render(self):
-        if self.render_mode != "rgb_array" or self.physics is None:
-            return None
-        return self._viewer.render(self.physics.model, self.physics.data)
-
     def close(self) -> None:
         self._viewer.close()
