@@ -77,13 +77,18 @@ def test_the_other_uavs_are_occupied_in_a_uavs_map():
     assert env.occupancy_window("uav_1")[n - 2, n, n] == 1
 
 
-def test_a_uav_uav_collision_ends_both_and_takes_them_out_of_the_arena():
-    env = parallel_env("perm1", n_uavs=3, algorithm="dqn")
+def facing_uavs(n_uavs: int):
+    """An empty arena with UAV 0 a metre left of UAV 1 (and UAV 2, if any, two metres aside)."""
+    env = parallel_env("perm1", n_uavs=n_uavs, algorithm="dqn")
     env.reset(seed=0)
     centre = np.array([0.25, 0.25, 2.25])
-    env.place_uav(0, centre)
-    env.place_uav(1, centre + [1.0, 0.0, 0.0])
-    env.place_uav(2, centre + [0.0, 2.0, 0.0])
+    for i, offset in enumerate(([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 2.0, 0.0])[:n_uavs]):
+        env.place_uav(i, centre + offset)
+    return env
+
+
+def test_a_uav_uav_collision_ends_both_and_takes_them_out_of_the_arena():
+    env = facing_uavs(3)
     _, rewards, terminated, truncated, infos = env.step({"uav_0": RIGHT, "uav_1": LEFT, "uav_2": HOVER})
     assert infos["uav_0"]["collision"] == infos["uav_1"]["collision"] == "uav"
     assert terminated["uav_0"] and terminated["uav_1"] and not terminated["uav_2"]
@@ -204,11 +209,7 @@ def test_the_proximity_cost_counts_another_uav_beside_a_uav():
 def test_a_parked_uav_stays_parked_while_the_others_fly_on():
     # the two UAVs collide as the last flyers of their step; one is respawned and flies on: the parked one
     # keeps no velocity command, so it cannot drift back toward the arena
-    env = parallel_env("perm1", n_uavs=2, algorithm="dqn")
-    env.reset(seed=0)
-    centre = np.array([0.25, 0.25, 2.25])
-    env.place_uav(0, centre)
-    env.place_uav(1, centre + [1.0, 0.0, 0.0])
+    env = facing_uavs(2)
     env.step({"uav_0": RIGHT, "uav_1": LEFT})
     assert env.agents == [] and env.outcomes == ["uav", "uav"]
     parked = env.position(1)
