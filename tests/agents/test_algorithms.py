@@ -18,7 +18,7 @@ from stable_baselines3.td3.policies import Actor  # noqa: E402
 from uav_mujoco.agents.algorithms import ALGORITHM_CLASSES, DDPGTwoRates, NavDDPG  # noqa: E402
 from uav_mujoco.agents.factory import build_model, make_vec_env  # noqa: E402
 from uav_mujoco.agents.preset import AgentPreset  # noqa: E402
-from uav_mujoco.agents.terms import OPTIONS, REMOVED, terms_of  # noqa: E402
+from uav_mujoco.agents.terms import REMOVED, options, terms_of  # noqa: E402
 from uav_mujoco.agents.terms.base import TrainingTerm  # noqa: E402
 from uav_mujoco.errors import ConfigError  # noqa: E402
 
@@ -141,7 +141,7 @@ def test_a_preset_gets_the_terms_of_the_options_it_turns_on_in_the_registrys_ord
     )
     assert [t.name for t in terms_of(ddpg)] == ["prioritised_replay", "shield_target", "occupancy_penalty"]
     assert terms_of(AgentPreset.load("ppo", "tuned")) == () and terms_of(AgentPreset.load("dqn", "tuned")) == ()
-    assert all(hasattr(option, name) for option in OPTIONS for name in ("FIELDS", "check"))
+    assert all(hasattr(option, name) for option in options() for name in ("FIELDS", "check"))
 
 
 @pytest.mark.parametrize("table, name", [(t, n) for t, names in REMOVED.items() for n in names])
