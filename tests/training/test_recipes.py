@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import hashlib
 import json
 import subprocess
 import sys
@@ -378,8 +379,29 @@ def test_committed_policy_records_name_their_recipe_and_hold_no_machine_path():
     for name in (*COMMITTED, *EXTRA, "multi"):
         meta = json.loads((ROOT / "results" / "policies" / name / "policy.json").read_text())
         assert meta["recipe"] == f"training/recipes/{name}.toml"
-        assert meta["recipe_sha256"] == load_recipe(RECIPES / f"{name}.toml").sha256, f"{name}: recipe changed"
         assert not [s for s in _strings(meta) if s.startswith("/") or "/tmp/" in s], name
+
+
+NOT_MADE_AT_THEIR_COMMIT = {"ddpg", "ddpg_snap", "dqn_rehearsal", "ppo_rehearsal"}
+"""Committed policies whose policy.json does not hold the recipe as it was at its recorded commit (a recipe
+file absent at that commit, its hash rewritten later, or a recipe edited before its commit: git_dirty): each is
+to be re-made by its recipe (docs/policies.md). A policy re-made leaves this set, which the test keeps exact."""
+
+
+def test_each_committed_policy_records_its_recipe_as_it_was_at_its_commit():
+    def git(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run(["git", "-C", str(ROOT), *args], capture_output=True, timeout=60)
+
+    mismatched = set()
+    for name in (*COMMITTED, *EXTRA, "multi"):
+        meta = json.loads((ROOT / "results" / "policies" / name / "policy.json").read_text())
+        if git("cat-file", "-e", f"{meta['git_commit']}^{{commit}}").returncode != 0:
+            pytest.skip(f"commit {meta['git_commit']} is not in this clone (a shallow one): nothing to check against")
+        recipe = git("show", f"{meta['git_commit']}:{meta['recipe']}")
+        made_there = recipe.returncode == 0 and hashlib.sha256(recipe.stdout).hexdigest() == meta["recipe_sha256"]
+        if not made_there or meta["git_dirty"]:
+            mismatched.add(name)
+    assert mismatched == NOT_MADE_AT_THEIR_COMMIT
 
 
 def test_a_run_closes_with_its_models_beside_the_committed_policies_and_baselines(tmp_path):
