@@ -33,6 +33,7 @@ def options() -> tuple[ModuleType, ...]:
     """The option modules of ``OPTIONS``, in its order."""
     return tuple(importlib.import_module(f"{__name__}.{name}") for name in OPTIONS)
 
+
 REMOVED: dict[str, dict[str, Any]] = {
     "hyperparameters": {
         "mask_cost": 0.0,
