@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from uav_mujoco.env.actions import StepReference
 from uav_mujoco.env.physics import UavPhysics
 from uav_mujoco.scene.build import build_scene
 from uav_mujoco.scene.config import SceneConfig
@@ -14,19 +15,14 @@ from uav_mujoco.scene.config import SceneConfig
 PACKAGE = Path(__file__).resolve().parents[2] / "uav_mujoco"
 
 
-class Hold:
-    """A constant velocity reference (m/s)."""
-
-    def __init__(self, velocity):
-        self.velocity = np.asarray(velocity, dtype=float)
-
-    def control(self, k: int, position: np.ndarray) -> np.ndarray:
-        return self.velocity
+def Hold(velocity) -> StepReference:
+    """A velocity held for the step (m/s), as a velocity command's reference."""
+    return StepReference(None, np.asarray(velocity, dtype=float), None)
 
 
 def physics_of(n_uavs: int = 1, substeps: int = 20) -> UavPhysics:
     scene = build_scene(SceneConfig(kind="empty", n_movers=0, n_uavs=n_uavs), np.random.default_rng(0))
-    return UavPhysics(scene, substeps)
+    return UavPhysics(scene, substeps, position_gain=5.0)
 
 
 def test_mj_step_is_called_in_one_module_only():
@@ -83,3 +79,15 @@ def test_a_uav_flying_into_the_floor_reports_a_static_hit_and_the_step_ends_earl
     assert flown.collision == {0: "static"}
     assert len(seen) < physics.substeps  # stopped at the hit, not flown through
     assert flown.crashes[0].position[2] < start[2]
+
+
+def test_a_move_reference_is_flown_to_its_end_at_rest_by_the_servo_controller():
+    from uav_mujoco.env.config import EnvConfig
+    from uav_mujoco.env.moves import MoveTrajectory
+
+    physics, move_time = physics_of(), EnvConfig().move_time  # the discrete mode's move, ending inside the step
+    start, end = np.array([0.25, 0.25, 2.25]), np.array([0.75, 0.75, 2.75])
+    physics.reset([start], [end], np.zeros((0, 3)))
+    reference = StepReference(*MoveTrajectory(start, np.zeros(3), end, move_time).at(physics.substep_times))
+    assert physics.fly({0: reference}).collision == {0: "none"}
+    assert np.linalg.norm(physics.position(0) - end) < 0.005 and np.linalg.norm(physics.velocity(0)) < 0.05

@@ -12,16 +12,17 @@ rest-to-rest like a discrete move (so it needs no velocity in the observation); 
 or, with ``waypoint_origin='voxel'``, the centre of its voxel as in the discrete mode.
 
 Each mode is a small object with the same three parts: ``space``, ``command(action)`` (the validated,
-normalised command, also the unit of the step-cost reward term) and the controller pair
-``begin(command, position, velocity, times)`` / ``control(k, position)`` that the env calls per substep
-(``times`` are the ends of the step's substeps, in seconds from its start; ``k`` indexes them).
+normalised command, also the unit of the step-cost reward term) and ``begin(command, position, velocity,
+times)``, the step's reference (``StepReference``: position, velocity and acceleration at the ends of the
+step's substeps, ``times`` in seconds from its start), which the body that flies turns into its controls
+(``env/body.py``).
 """
 
 from __future__ import annotations
 
 import itertools
 import numbers
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -103,37 +104,40 @@ def continuous_vector(action) -> np.ndarray:
     return arr
 
 
+class StepReference(NamedTuple):
+    """What a UAV is to fly in one control step, at the ends of its substeps (``times`` of ``begin``): the
+    reference position (m), velocity (m/s) and acceleration (m/s²), (substeps, 3) each; a velocity command
+    holds a velocity only (``position`` and ``acceleration`` None). The body that flies it turns it into its
+    actuators' controls (``env/body.py``)."""
+
+    position: np.ndarray | None
+    velocity: np.ndarray
+    acceleration: np.ndarray | None
+
+
 class DiscreteMoves:
     """Eq. 1 moves of one voxel per step along each non-zero axis of dP, landing at rest."""
 
     name = DISCRETE
 
-    def __init__(self, grid: VoxelGrid, move_time: float, gain: float, servo_lag: float):
+    def __init__(self, grid: VoxelGrid, move_time: float):
         self.space = action_space(self.name)
         self.grid = grid
         self.move_time = move_time
-        self.gain = gain
-        self.servo_lag = servo_lag
-        self._feed = np.zeros((1, 3))
         self.target = np.zeros(3)
 
     def command(self, action) -> np.ndarray:
         return DIRECTIONS[discrete_index(action)]
 
-    def begin(self, command: np.ndarray, position: np.ndarray, velocity: np.ndarray, times: np.ndarray) -> None:
+    def begin(
+        self, command: np.ndarray, position: np.ndarray, velocity: np.ndarray, times: np.ndarray
+    ) -> StepReference:
         self.target = self.grid.centre_of(self.grid.index_of(position) + command.astype(int))
-        self._plan(position, velocity, times)
+        return self._plan(position, velocity, times)
 
-    def _plan(self, position: np.ndarray, velocity: np.ndarray, times: np.ndarray) -> None:
-        ref_pos, ref_vel, ref_acc = MoveTrajectory(position, velocity, self.target, self.move_time).at(times)
-        # the feedback-free part of the command, per substep (see control)
-        self._feed = ref_vel + self.servo_lag * ref_acc + self.gain * ref_pos
-
-    def control(self, k: int, position: np.ndarray) -> np.ndarray:
-        """Velocity command for substep ``k``: the reference velocity, the servo-lag feedforward of the
-        reference acceleration and a proportional correction toward the reference position. The actuators'
-        ctrlrange clamps it to the UAV's max speed."""
-        return self._feed[k] - self.gain * position
+    def _plan(self, position: np.ndarray, velocity: np.ndarray, times: np.ndarray) -> StepReference:
+        """The rest-to-rest minimum-jerk flight from ``position`` (at ``velocity``) to ``target``."""
+        return StepReference(*MoveTrajectory(position, velocity, self.target, self.move_time).at(times))
 
 
 class VelocityCommand:
@@ -144,16 +148,14 @@ class VelocityCommand:
     def __init__(self, max_speed: float):
         self.space = action_space(self.name)
         self.max_speed = max_speed
-        self._velocity = np.zeros(3)
 
     def command(self, action) -> np.ndarray:
         return np.clip(continuous_vector(action), -1.0, 1.0)
 
-    def begin(self, command: np.ndarray, position: np.ndarray, velocity: np.ndarray, times: np.ndarray) -> None:
-        self._velocity = command * self.max_speed
-
-    def control(self, k: int, position: np.ndarray) -> np.ndarray:
-        return self._velocity
+    def begin(
+        self, command: np.ndarray, position: np.ndarray, velocity: np.ndarray, times: np.ndarray
+    ) -> StepReference:
+        return StepReference(None, command * self.max_speed, None)
 
 
 WAYPOINT_ORIGINS = ("position", "voxel")
@@ -172,16 +174,8 @@ class WaypointMoves(DiscreteMoves):
 
     name = WAYPOINT
 
-    def __init__(
-        self,
-        grid: VoxelGrid,
-        move_time: float,
-        gain: float,
-        servo_lag: float,
-        origin: str = "position",
-        snap: bool = False,
-    ):
-        super().__init__(grid, move_time, gain, servo_lag)
+    def __init__(self, grid: VoxelGrid, move_time: float, origin: str = "position", snap: bool = False):
+        super().__init__(grid, move_time)
         if origin not in WAYPOINT_ORIGINS:
             raise ValueError(f"origin={origin!r} is invalid: allowed are {', '.join(WAYPOINT_ORIGINS)}")
         if snap and origin != "voxel":
@@ -192,10 +186,12 @@ class WaypointMoves(DiscreteMoves):
         command = np.clip(continuous_vector(action), -1.0, 1.0)
         return np.round(command) if self.snap else command
 
-    def begin(self, command: np.ndarray, position: np.ndarray, velocity: np.ndarray, times: np.ndarray) -> None:
+    def begin(
+        self, command: np.ndarray, position: np.ndarray, velocity: np.ndarray, times: np.ndarray
+    ) -> StepReference:
         start = position if self.origin == "position" else self.grid.centre_of(self.grid.index_of(position))
         self.target = start + command * self.grid.voxel
-        self._plan(position, velocity, times)
+        return self._plan(position, velocity, times)
 
 
 ActionMode = DiscreteMoves | VelocityCommand | WaypointMoves
@@ -209,13 +205,9 @@ def action_space(mode: str) -> gym.Space:
 
 
 def make_action_mode(config: EnvConfig, grid: VoxelGrid) -> ActionMode:
-    """The controller of ``config.action_mode`` on ``grid``, with the UAV's limits."""
-    uav = config.scene.uav
-    if config.action_mode in (DISCRETE, WAYPOINT):
-        lag = uav.mass / uav.velocity_gain
-        if config.action_mode == DISCRETE:
-            return DiscreteMoves(grid, config.move_time, config.position_gain, servo_lag=lag)
-        return WaypointMoves(
-            grid, config.move_time, config.position_gain, lag, origin=config.waypoint_origin, snap=config.waypoint_snap
-        )
+    """The action mode of ``config.action_mode`` on ``grid``."""
+    if config.action_mode == DISCRETE:
+        return DiscreteMoves(grid, config.move_time)
+    if config.action_mode == WAYPOINT:
+        return WaypointMoves(grid, config.move_time, origin=config.waypoint_origin, snap=config.waypoint_snap)
     return VelocityCommand(config.speed_scale)

@@ -42,7 +42,7 @@ class Arena:
     def _use_scene(self, scene: Scene) -> None:
         new_model = self.physics is None or self.physics.model is not scene.model
         if new_model:
-            self.physics = UavPhysics(scene, self.config.substeps)
+            self.physics = UavPhysics(scene, self.config.substeps, self.config.position_gain)
         else:
             self.physics.use_scene(scene)
         self.task.use_scene(scene, new_model)

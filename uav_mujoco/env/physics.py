@@ -2,21 +2,21 @@
 UAV bodies, the substep loop with the movers' advance, and the contacts of each UAV and their kinds.
 
 It knows nothing of rewards, goals or observations (``task.NavTask`` does). One control step is
-``fly(references)``: each flying UAV ``i`` follows ``references[i]`` (an object whose ``control(k,
-position)`` gives the reference of substep ``k``, as the action modes of ``actions`` do), which its body
-turns into actuator controls before every physics substep. A UAV that touches anything stops flying at
-that substep (``Flown.collision`` names what it hit, ``Flown.crashes`` where it was and its contacts) and
-is pinned where it hit while the others fly on; the loop ends early once none flies. This is the one
-module that calls ``mujoco.mj_step``.
+``fly(references)``: each flying UAV ``i`` follows ``references[i]`` (an ``actions.StepReference``, what
+the action modes plan), which its body's controller turns into actuator controls before every substep.
+A UAV that touches anything stops flying at that substep (``Flown.collision`` names what it hit,
+``Flown.crashes`` where it was and its contacts) and is pinned where it hit while the others fly on; the
+loop ends early once none flies. This is the one module that calls ``mujoco.mj_step``.
 """
 
 from __future__ import annotations
 
-from typing import Callable, NamedTuple, Protocol
+from typing import Callable, NamedTuple
 
 import mujoco
 import numpy as np
 
+from uav_mujoco.env.actions import StepReference
 from uav_mujoco.env.body import ServoBody
 from uav_mujoco.scene.build import KIND_DYNAMIC, Scene
 
@@ -26,12 +26,6 @@ less than the 0.4 m contact distance of a mover and the UAV, so it cannot pass t
 
 COLLISION_PRIORITY = {"none": 0, "static": 1, "dynamic": 2, "uav": 3}
 """When a UAV touches several things in one substep, the kind reported (a UAV–UAV hit ends the other too)."""
-
-
-class Reference(Protocol):
-    """A UAV's reference for one control step (the action modes' controllers)."""
-
-    def control(self, k: int, position: np.ndarray) -> np.ndarray: ...
 
 
 class Crash(NamedTuple):
@@ -88,13 +82,14 @@ class UavPhysics:
     """The MuJoCo side of one arena: ``scene``'s model, its data, its UAV bodies and the substep loop.
 
     ``substeps`` physics steps make one control step; ``substep_times`` are their ends in seconds from the
-    step's start (what the action modes plan their references over)."""
+    step's start (what the action modes plan their references over); ``position_gain`` is the body's
+    controller's (``EnvConfig.position_gain``)."""
 
-    def __init__(self, scene: Scene, substeps: int):
+    def __init__(self, scene: Scene, substeps: int, position_gain: float):
         self.scene = scene
         self.model = scene.model
         self.data = mujoco.MjData(scene.model)
-        self.body = ServoBody(scene)
+        self.body = ServoBody(scene, position_gain)
         self.substeps = substeps
         self.dt = dt = float(scene.model.opt.timestep)
         self.substep_times = dt * np.arange(1, substeps + 1)
@@ -150,12 +145,14 @@ class UavPhysics:
         mujoco.mj_kinematics(self.model, self.data)
 
     # -- one control step ----------------------------------------------------------------------------
-    def fly(self, references: dict[int, Reference], on_substep: Callable[[], None] | None = None) -> Flown:
+    def fly(self, references: dict[int, StepReference], on_substep: Callable[[], None] | None = None) -> Flown:
         """Fly each UAV of ``references`` by its reference for ``substeps`` physics steps, the movers
         advancing every ``MOVER_UPDATE`` s; ``on_substep`` is called after every substep, with the poses at
         qpos. Ends early when every UAV has hit something; poses are at qpos when it returns."""
         model, data, scene, body = self.model, self.data, self.scene, self.body
         flying = list(references)
+        for i, reference in references.items():
+            body.follow(i, reference)
         collision = {i: "none" for i in flying}
         crashes: dict[int, Crash] = {}
         movers, every = len(scene.mover_mocap) > 0, self._mover_every
@@ -163,7 +160,7 @@ class UavPhysics:
             if movers and k % every == 0:
                 data.mocap_pos[scene.mover_mocap] = scene.movers.advance(min(every, self.substeps - k) * self.dt)
             for i in flying:
-                body.command(data, i, references[i].control(k, body.position(data, i)))
+                body.command(data, i, k)
             mujoco.mj_step(model, data)
             if on_substep is not None:
                 mujoco.mj_kinematics(model, data)  # the hook sees the poses at qpos (mj_step leaves its start's)

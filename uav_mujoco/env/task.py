@@ -139,12 +139,12 @@ class NavTask:
         self, physics: UavPhysics, actions: dict[int, Any], on_substep: Callable[[], None] | None = None
     ) -> dict[int, Transition]:
         """One control step of the UAVs of ``actions`` (index -> action; the others stay as they are)."""
-        commands, starts = {}, {}
+        commands, starts, references = {}, {}, {}
         for i, action in actions.items():
             commands[i] = self.modes[i].command(action)
             starts[i] = physics.position(i)
-            self.modes[i].begin(commands[i], starts[i], physics.velocity(i), physics.substep_times)
-        flown = physics.fly({i: self.modes[i] for i in actions}, on_substep)
+            references[i] = self.modes[i].begin(commands[i], starts[i], physics.velocity(i), physics.substep_times)
+        flown = physics.fly(references, on_substep)
         return {
             i: self._transition(physics, i, commands[i], starts[i], flown.collision[i], flown.crashes.get(i))
             for i in actions
