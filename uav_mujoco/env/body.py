@@ -51,6 +51,12 @@ class ServoBody:
         self.ctrl_of = scene.uav_ctrl_of
         self.origin_of = scene.uav_origin_of
         self.geoms = scene.uav_geoms
+        self._qpos = [_as_slice(row) for row in scene.uav_qpos_of]
+        self._ctrl = [_as_slice(row) for row in scene.uav_ctrl_of]
+        """Per UAV, its joints' qpos and its actuators' ctrl as slices where they are contiguous (they are for
+        the bodies ``scene/fleet.py`` adds): a slice reads and writes faster than an index array."""
+        self._offset = [origin if np.any(origin) else None for origin in scene.uav_origin_of]
+        """Per UAV, its body's origin where it is not the world's (UAV 0's is): added to its joints' values."""
         uav = scene.config.uav
         self.gain = float(position_gain)
         self.lag = uav.mass / uav.velocity_gain
@@ -59,8 +65,10 @@ class ServoBody:
         self._velocity: list[np.ndarray] = [np.zeros(3)] * len(self.geoms)
 
     def position(self, data, index: int) -> np.ndarray:
-        """UAV ``index``'s centre in world coordinates (m): its slide joints plus the body's origin."""
-        return data.qpos[self.qpos_of[index]] + self.origin_of[index]
+        """UAV ``index``'s centre in world coordinates (m): its slide joints plus the body's origin (a copy)."""
+        offset = self._offset[index]
+        joints = data.qpos[self._qpos[index]]
+        return joints.copy() if offset is None else joints + offset
 
     def velocity(self, data, index: int) -> np.ndarray:
         """UAV ``index``'s velocity in m/s."""
@@ -82,8 +90,11 @@ class ServoBody:
     def command(self, data, index: int, k: int) -> None:
         """The velocity command of substep ``k`` of the step ``follow`` planned, from the UAV's position now."""
         feed = self._feed[index]
-        command = self._velocity[index] if feed is None else feed[k] - self.gain * self.position(data, index)
-        data.ctrl[self.ctrl_of[index]] = command
+        if feed is None:
+            data.ctrl[self._ctrl[index]] = self._velocity[index]
+            return
+        joints, offset = data.qpos[self._qpos[index]], self._offset[index]  # position(), without its copy
+        data.ctrl[self._ctrl[index]] = feed[k] - self.gain * (joints if offset is None else joints + offset)
 
     def hold(self, data, index: int) -> None:
         """Command zero velocity: the UAV hovers where it is."""
@@ -93,3 +104,11 @@ class ServoBody:
         """Zero velocity and zero command: the UAV stays where it is from now on."""
         data.ctrl[self.ctrl_of[index]] = 0.0
         data.qvel[self.dof_of[index]] = 0.0
+
+
+def _as_slice(indices: np.ndarray) -> slice | np.ndarray:
+    """``indices`` as the slice they span where they are consecutive, else as they are."""
+    first = int(indices[0])
+    if np.array_equal(indices, np.arange(first, first + len(indices))):
+        return slice(first, first + len(indices))
+    return indices

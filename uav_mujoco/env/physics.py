@@ -46,12 +46,9 @@ class Flown(NamedTuple):
 
 def uav_contacts(data: mujoco.MjData, own: int) -> list[tuple[int, np.ndarray]]:
     """(the other geom, the world contact point) of each contact geom ``own`` is in now."""
-    out = []
-    for c in data.contact[: data.ncon]:
-        geoms = (int(c.geom1), int(c.geom2))
-        if own in geoms:
-            out.append((geoms[1] if geoms[0] == own else geoms[0], np.array(c.pos)))
-    return out
+    pairs, points = data.contact.geom[: data.ncon], data.contact.pos[: data.ncon]
+    mine = np.flatnonzero((pairs == own).any(axis=1))
+    return [(int(pairs[i, 1] if pairs[i, 0] == own else pairs[i, 0]), points[i].copy()) for i in mine]
 
 
 def collision_kinds(
