@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-FILE_LIMIT = 8 * 2**20
-TREE_LIMIT = 45 * 2**20
+FILE_LIMIT = 8_000_000
+TREE_LIMIT = 45_000_000
 
 
 def tracked_sizes() -> dict[str, int]:
@@ -30,7 +30,7 @@ def test_no_tracked_file_is_over_8_mb_and_the_tree_is_under_45_mb():
     assert not big, big
     total = sum(sizes.values())
     largest = sorted(sizes.items(), key=lambda kv: -kv[1])[:5]
-    assert total <= TREE_LIMIT, f"{total / 2**20:.1f} MB tracked; the largest: {largest}"
+    assert total <= TREE_LIMIT, f"{total / 1e6:.1f} MB tracked; the largest: {largest}"
 
 
 def test_no_figure_is_tracked_in_the_evidence():
